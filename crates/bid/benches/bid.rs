@@ -1,0 +1,2 @@
+//! Placeholder bench: filled by its issue.
+fn main() {}
