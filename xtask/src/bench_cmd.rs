@@ -1,15 +1,89 @@
-//! `cargo xtask bench`: micro-benchmarks.
+//! `cargo xtask bench`: micro-benchmarks printed as one JSON line.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result};
+use serde::Serialize;
 
 /// `bench` subcommands.
 #[derive(clap::Subcommand)]
 pub enum BenchCmd {
-    /// Policy decision and training-step timings.
-    Policy,
+    /// Policy decision and training-step timings of a VQ-BeT preset with random weights.
+    ///
+    /// Prints one JSON line of medians: `decision_ms` (one decision at batch 1: a GPT forward and
+    /// `--samples` code samples), `bid_decision_ms` (N = 20 strong + 20 weak samples, sequential) and
+    /// `bid_decision_parallel_ms` (the two policies on two threads), `train_step_ms` (one phase-2
+    /// training step at the preset's batch size on `--threads` threads), and `threads`.
+    Policy(PolicyArgs),
+}
+
+/// Arguments of `bench policy`.
+#[derive(clap::Args)]
+pub struct PolicyArgs {
+    /// Model preset: `official` (reference sizes) or `cpu` (the smaller CPU recipe).
+    #[arg(long, default_value = "official", value_parser = ["official", "cpu"])]
+    preset: String,
+    /// Samples per decision.
+    #[arg(long, default_value_t = 16)]
+    samples: usize,
+    /// Threads for the training step (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Timed decisions (median reported).
+    #[arg(long, default_value_t = 300)]
+    decisions: usize,
+    /// Timed training steps (median reported), after 2 warm-up steps.
+    #[arg(long, default_value_t = 10)]
+    train_steps: usize,
+}
+
+#[derive(Serialize)]
+struct PolicyReport {
+    preset: String,
+    samples: usize,
+    decision_ms: f64,
+    bid_decision_ms: f64,
+    bid_decision_parallel_ms: f64,
+    train_step_ms: f64,
+    train_batch: usize,
+    threads: usize,
 }
 
 /// Runs a `bench` subcommand.
-pub fn run(_c: BenchCmd) -> Result<()> {
-    bail!("`bench` is not implemented yet (issue 5)")
+pub fn run(c: BenchCmd) -> Result<()> {
+    match c {
+        BenchCmd::Policy(a) => policy(a),
+    }
+}
+
+fn policy(a: PolicyArgs) -> Result<()> {
+    use vqbet::bench;
+    anyhow::ensure!(a.samples > 0, "--samples must be > 0");
+    anyhow::ensure!(a.decisions > 0 && a.train_steps > 0, "--decisions and --train-steps must be > 0");
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(threads > 0, "--threads must be > 0");
+    let cfg = vqbet::Params::preset(&a.preset)?.check()?;
+    let mut strong = bench::random_policy(&cfg, 0);
+    let mut weak = bench::random_policy(&cfg, 1);
+    let pb = crate::progress::bar(3, "bench");
+    pb.set_message("decisions");
+    let decision = bench::median(&bench::decision_times(&mut strong, a.samples, 1, a.decisions)?);
+    pb.inc(1);
+    let bid = bench::median(&bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, false)?);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().context("starting 2 threads")?;
+    let bid_par = pool.install(|| bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, true))?;
+    let bid_par = bench::median(&bid_par);
+    pb.inc(1);
+    pb.set_message("training steps");
+    let mut tb = bench::TrainStepBench::new(&cfg, threads)?;
+    let train = bench::median(&tb.times(2, a.train_steps)?);
+    pb.finish_and_clear();
+    crate::io::print_json(&PolicyReport {
+        preset: a.preset,
+        samples: a.samples,
+        decision_ms: decision,
+        bid_decision_ms: bid,
+        bid_decision_parallel_ms: bid_par,
+        train_step_ms: train,
+        train_batch: cfg.phase2.batch_size,
+        threads,
+    })
 }

@@ -1,1 +1,23 @@
-//! Placeholder: filled by its issue.
+//! Evaluation of chunked policies with BID-style selectors on Push-T (paper §4–5).
+//!
+//! Rollouts with any action horizon and selector, action-noise injection ([`noise`]), per-episode metrics
+//! and per-decision traces, a resumable results store ([`store`]), sweeps over the paper's grid, summary
+//! statistics ([`stats`]), and the tables, figures and reports of the reproduction.
+
+pub mod claims;
+pub mod error;
+pub mod figures;
+pub mod grid;
+pub mod noise;
+pub mod paper;
+pub mod policy;
+pub mod report;
+pub mod results;
+pub mod rng;
+pub mod rollout;
+pub mod stats;
+pub mod store;
+pub mod sweep;
+pub mod tables;
+
+pub use error::{EvalError, Result};

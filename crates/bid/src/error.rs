@@ -1,0 +1,127 @@
+//! The one error type of the `bid` crate.
+
+/// Everything that can go wrong when checking parameters or scoring candidates.
+///
+/// Each variant names the offending field (as spelled in [`crate::Params`] and the `bid score` JSON
+/// schema) and value, so a message can be shown to a user as is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// An error of the `tvd` crate (grid, histogram, estimator).
+    #[error(transparent)]
+    Tvd(#[from] tvd::Error),
+    /// `decay` (ρ of backward coherence) outside `(0, 1]`.
+    #[error("decay (ρ) must be a finite number in (0, 1], got {0}")]
+    InvalidDecay(f64),
+    /// `s` (TVD sharpness) negative or not finite.
+    #[error("s (TVD sharpness) must be a finite number >= 0, got {0}")]
+    InvalidS(f64),
+    /// `gamma` (TVD weight decay) outside `(0, 1]`.
+    #[error("gamma must be a finite number in (0, 1], got {0}")]
+    InvalidGamma(f64),
+    /// `bins` outside `1..=tvd::MAX_BINS`.
+    #[error("bins must be in 1..={max}, got {bins}")]
+    InvalidBins {
+        /// Value given.
+        bins: usize,
+        /// Largest accepted value.
+        max: usize,
+    },
+    /// `bounds` of one axis not finite or empty.
+    #[error("bounds of axis {axis} must be finite with lo < hi, got [{lo}, {hi}]")]
+    InvalidBounds {
+        /// 0 for x, 1 for y.
+        axis: usize,
+        /// Lower bound given.
+        lo: f64,
+        /// Upper bound given.
+        hi: f64,
+    },
+    /// `window` (CQ) is zero.
+    #[error("window (CQ) must be >= 1, got {0}")]
+    InvalidWindow(usize),
+    /// `sigma` (fixed BID mix) outside `[0, 1]`.
+    #[error("sigma (fixed mix of the bid selector) must be in [0, 1], got {0}")]
+    InvalidSigma(f64),
+    /// `knn` is zero.
+    #[error("knn must be \"all\", \"half\" or an integer >= 1, got {0}")]
+    InvalidKnn(usize),
+    /// Unknown selector name.
+    #[error("unknown selector {name:?}; valid names: {}", crate::SelectorKind::NAMES.join(", "))]
+    UnknownSelector {
+        /// Name given.
+        name: String,
+    },
+    /// Unknown distance name.
+    #[error("unknown distance {name:?}; valid names: euclidean, cosine")]
+    UnknownDistance {
+        /// Name given.
+        name: String,
+    },
+    /// `ah` outside `1..=PH`.
+    #[error("ah (action horizon) must be in 1..={ph} (PH, the chunk length), got {ah}")]
+    InvalidAh {
+        /// Value given.
+        ah: i64,
+        /// Prediction horizon (`0` when not known yet: only `ah >= 1` is checked then).
+        ph: usize,
+    },
+    /// Sliding Window BID is defined for AH = 1 only (paper §3).
+    #[error("sw-bid is defined for ah = 1 only (paper §3, Sliding Window BID), got ah = {0}")]
+    SlidingWindowAh(usize),
+    /// The candidate set is empty.
+    #[error("candidates: the candidate set is empty (need N >= 1 chunks)")]
+    NoCandidates,
+    /// A set of chunks whose PH differs from the candidates'.
+    #[error("{field}: chunks have PH = {got} but candidates have PH = {expected}")]
+    PhMismatch {
+        /// Field, e.g. `weak` or `previous_samples[2]`.
+        field: String,
+        /// Candidates' PH.
+        expected: usize,
+        /// PH of the offending set.
+        got: usize,
+    },
+    /// The prior does not have `PH − AH` steps.
+    #[error("prior: has {got} steps, expected PH - AH = {expected}")]
+    PriorLength {
+        /// `PH − AH`.
+        expected: usize,
+        /// Steps given.
+        got: usize,
+    },
+    /// A NaN or infinite coordinate.
+    #[error("{field}: coordinate is not finite")]
+    NonFinite {
+        /// Path of the offending action, e.g. `candidates[3][1]`.
+        field: String,
+    },
+    /// An inconsistently shaped (ragged) array in a request.
+    #[error("{field}: {problem}")]
+    Shape {
+        /// Path of the offending array, e.g. `candidates[2]`.
+        field: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// `bid-reference` pairs candidate i with weak sample i, so both sets must have N chunks.
+    #[error(
+        "weak: bid-reference pairs candidate i with weak sample i (official code), so it needs as many weak samples as candidates: got {weak} weak for {candidates} candidates"
+    )]
+    ReferenceWeakCount {
+        /// Candidates N.
+        candidates: usize,
+        /// Weak samples M.
+        weak: usize,
+    },
+    /// A loss came out NaN (coordinates so large that distances overflow).
+    #[error(
+        "candidates[{index}]: its loss is not finite (coordinates too large for f32 distances?)"
+    )]
+    NonFiniteLoss {
+        /// Candidate index.
+        index: usize,
+    },
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;

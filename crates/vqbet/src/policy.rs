@@ -1,0 +1,239 @@
+//! Inference: N sampled action chunks per observation window, batched over environments.
+//!
+//! Per call: one GPT forward over every window, the heads on the last token only, then for each window
+//! and each of the `N` samples an independent code per residual layer drawn from
+//! `softmax(logits_g / T)` (as the official rollout, §1.7), and
+//! `chunk = decode(sum_g e_g[c_g]) * act_scale + sum_g offset_g[c_g]`. The decoder is frozen, so
+//! `decode(...)` is a precomputed table over the `C^G` code tuples: a sample costs a few additions.
+//! Each sample's latent `sum_g e_g[c_g]` is returned for the paper's latent-difference statistic (§5.2).
+//!
+//! All buffers belong to the [`Policy`] (workspace) and the caller's [`Samples`]; after the first call
+//! with a given batch size and `N`, sampling does not allocate. Results are a deterministic function of
+//! the model, the observations and the generator state.
+
+use crate::checkpoint;
+use crate::config::{ACT_DIM, OBS_DIM};
+use crate::error::{Error, Result};
+use crate::gpt::GptCache;
+use crate::layers::MlpCache;
+use crate::loss::{sample_index, softmax, tuple_index};
+use crate::model::VqBet;
+use crate::tensor::ensure_len;
+use rand::RngExt;
+use std::path::Path;
+
+/// A trained (or random) VQ-BeT model ready to sample, with its workspace. `Send`, not `Sync`: give
+/// each thread its own `Policy` (cloning is cheap relative to a rollout).
+#[derive(Clone, Debug)]
+pub struct Policy {
+    model: VqBet<f32>,
+    decode_table: Vec<f32>,
+    gpt: GptCache<f32>,
+    bin: MlpCache<f32>,
+    off: MlpCache<f32>,
+    x: Vec<f32>,
+    last: Vec<f32>,
+    probs: Vec<f32>,
+}
+
+/// Sampled chunks of one [`Policy::sample`] call: `batch x n` samples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Samples {
+    /// Observation windows in the call.
+    pub batch: usize,
+    /// Samples per window.
+    pub n: usize,
+    /// Actions per chunk.
+    pub chunk_len: usize,
+    /// Latent width `D`.
+    pub latent_dim: usize,
+    /// Residual layers `G`.
+    pub layers: usize,
+    /// Chunks in pixels, `[batch, n, chunk_len]` of `[x, y]`.
+    pub chunks: Vec<[f32; ACT_DIM]>,
+    /// Latents `sum_g e_g[c_g]`, `[batch, n, D]`.
+    pub latents: Vec<f32>,
+    /// Sampled codes, `[batch, n, G]`.
+    pub codes: Vec<u16>,
+}
+
+impl Samples {
+    /// Chunk of sample `i` of window `b`.
+    pub fn chunk(&self, b: usize, i: usize) -> &[[f32; ACT_DIM]] {
+        let k = (b * self.n + i) * self.chunk_len;
+        &self.chunks[k..k + self.chunk_len]
+    }
+    /// All `n` chunks of window `b`, sample-major.
+    pub fn chunks_of(&self, b: usize) -> &[[f32; ACT_DIM]] {
+        let k = b * self.n * self.chunk_len;
+        &self.chunks[k..k + self.n * self.chunk_len]
+    }
+    /// Latent of sample `i` of window `b`.
+    pub fn latent(&self, b: usize, i: usize) -> &[f32] {
+        let k = (b * self.n + i) * self.latent_dim;
+        &self.latents[k..k + self.latent_dim]
+    }
+    /// Codes of sample `i` of window `b`.
+    pub fn codes_of(&self, b: usize, i: usize) -> &[u16] {
+        let k = (b * self.n + i) * self.layers;
+        &self.codes[k..k + self.layers]
+    }
+}
+
+impl Policy {
+    /// Wraps a model (precomputes the decoded-chunk table).
+    pub fn new(model: VqBet<f32>) -> Policy {
+        let decode_table = model.vqvae.decode_table();
+        Policy {
+            decode_table,
+            gpt: GptCache::default(),
+            bin: MlpCache::default(),
+            off: MlpCache::default(),
+            x: Vec::new(),
+            last: Vec::new(),
+            probs: Vec::new(),
+            model,
+        }
+    }
+
+    /// Loads a checkpoint (see [`checkpoint::load`]).
+    pub fn load(path: &Path) -> Result<Policy> {
+        Ok(Policy::new(checkpoint::load(path)?.model))
+    }
+
+    /// The model.
+    pub fn model(&self) -> &VqBet<f32> {
+        &self.model
+    }
+
+    /// Observations per window the model expects.
+    pub fn obs_window(&self) -> usize {
+        self.model.cfg.data.obs_window
+    }
+
+    /// Actions per chunk.
+    pub fn chunk_len(&self) -> usize {
+        self.model.cfg.data.chunk_len
+    }
+
+    /// Latent width.
+    pub fn latent_dim(&self) -> usize {
+        self.model.cfg.vqvae.latent_dim
+    }
+
+    /// Code probabilities `[batch, G, C]` (at the temperature) of the last [`sample`](Self::sample) call.
+    pub fn code_probabilities(&self) -> &[f32] {
+        &self.probs
+    }
+
+    /// Samples `n` chunks for each observation window (raw pixels, oldest first) at temperature
+    /// `temperature`, drawing from `rng` in the order window, sample, residual layer.
+    pub fn sample<const W: usize, R: rand::Rng + ?Sized>(
+        &mut self,
+        obs_windows: &[[[f32; OBS_DIM]; W]],
+        n: usize,
+        temperature: f32,
+        rng: &mut R,
+        out: &mut Samples,
+    ) -> Result<()> {
+        if W != self.obs_window() {
+            return Err(Error::arg("obs_windows", format!("windows of {W} observations, the model expects {}", self.obs_window())));
+        }
+        if n == 0 {
+            return Err(Error::arg("n_samples", "must be > 0"));
+        }
+        if !(temperature.is_finite() && temperature > 0.0) {
+            return Err(Error::arg("temperature", format!("must be finite and > 0, got {temperature}")));
+        }
+        if let Some(b) = obs_windows.iter().position(|w| w.iter().flatten().any(|v| !v.is_finite())) {
+            return Err(Error::arg("obs_windows", format!("window {b} contains a non-finite value")));
+        }
+        let batch = obs_windows.len();
+        let cfg = &self.model.cfg;
+        let (g_n, c_n, d, l) = (cfg.vqvae.layers, cfg.vqvae.codes, cfg.vqvae.latent_dim, cfg.data.chunk_len);
+        let cd = l * ACT_DIM;
+        out.batch = batch;
+        out.n = n;
+        out.chunk_len = l;
+        out.latent_dim = d;
+        out.layers = g_n;
+        out.chunks.resize(batch * n * l, [0.0; ACT_DIM]);
+        ensure_len(&mut out.latents, batch * n * d);
+        out.codes.resize(batch * n * g_n, 0);
+        if batch == 0 {
+            return Ok(());
+        }
+        self.forward(obs_windows, temperature);
+        let offsets = &self.off.out;
+        let rvq = &self.model.vqvae.rvq;
+        let mut codes = [0u16; 16];
+        for b in 0..batch {
+            for i in 0..n {
+                let s = b * n + i;
+                for g in 0..g_n {
+                    let p = &self.probs[(b * g_n + g) * c_n..(b * g_n + g + 1) * c_n];
+                    codes[g] = sample_index(p, rng.random::<f64>()) as u16;
+                }
+                let codes = &codes[..g_n];
+                out.codes[s * g_n..(s + 1) * g_n].copy_from_slice(codes);
+                let dec = &self.decode_table[tuple_index(codes, c_n) * cd..][..cd];
+                let chunk = &mut out.chunks[s * l..(s + 1) * l];
+                for k in 0..l {
+                    for a in 0..ACT_DIM {
+                        let e = k * ACT_DIM + a;
+                        let mut v = dec[e];
+                        for (g, &c) in codes.iter().enumerate() {
+                            v += offsets[((b * g_n + g) * c_n + c as usize) * cd + e];
+                        }
+                        chunk[k][a] = v;
+                    }
+                }
+                rvq.decode_codes(codes, &mut out.latents[s * d..(s + 1) * d]);
+            }
+        }
+        Ok(())
+    }
+
+    /// GPT over all windows, heads on the last token, code probabilities at `temperature`.
+    fn forward<const W: usize>(&mut self, obs_windows: &[[[f32; OBS_DIM]; W]], temperature: f32) {
+        let batch = obs_windows.len();
+        let m = &self.model;
+        let arch = &m.prior;
+        let (g_n, c_n) = (arch.heads.layers, arch.heads.codes);
+        ensure_len(&mut self.x, batch * W * OBS_DIM);
+        for (b, w) in obs_windows.iter().enumerate() {
+            for (t, o) in w.iter().enumerate() {
+                m.stats.normalize(o, &mut self.x[(b * W + t) * OBS_DIM..(b * W + t + 1) * OBS_DIM]);
+            }
+        }
+        arch.gpt.resize_cache(&mut self.gpt, batch, W);
+        arch.gpt.forward::<f32, rand_chacha::ChaCha8Rng>(&m.prior_params, &self.x, &mut self.gpt, None);
+        let od = arch.gpt.output_dim();
+        ensure_len(&mut self.last, batch * od);
+        for b in 0..batch {
+            let r = b * W + W - 1;
+            self.last[b * od..(b + 1) * od].copy_from_slice(&self.gpt.out[r * od..(r + 1) * od]);
+        }
+        arch.heads.bin.resize_cache(&mut self.bin, batch);
+        arch.heads.offset.resize_cache(&mut self.off, batch);
+        arch.heads.bin.forward(&m.prior_params, &self.last, &mut self.bin, batch);
+        arch.heads.offset.forward(&m.prior_params, &self.last, &mut self.off, batch);
+        ensure_len(&mut self.probs, batch * g_n * c_n);
+        for r in 0..batch * g_n {
+            softmax(&self.bin.out[r * c_n..(r + 1) * c_n], temperature, &mut self.probs[r * c_n..(r + 1) * c_n]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_send<T: Send>() {}
+
+    #[test]
+    fn policy_and_samples_are_send() {
+        assert_send::<Policy>();
+        assert_send::<Samples>();
+    }
+}

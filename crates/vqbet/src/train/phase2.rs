@@ -1,0 +1,231 @@
+//! Phase-2 loop: GPT + heads on the training windows with the VQ-VAE frozen (AdamW, decoupled decay on
+//! matrices, optional clipping, warm-up + cosine), validation, periodic and weak checkpoints.
+
+use super::phase1::reduce_grads;
+use super::runlog::LogRow;
+use super::{CheckpointKind, Ctx, PhaseEnd, Rate, TrainEvent, spaced};
+use crate::checkpoint::{self, TrainState};
+use crate::config::{OBS_DIM, ValidConfig};
+use crate::data::{EpochSampler, Prepared, Windows};
+use crate::error::{Error, Result};
+use crate::loss::LossSums;
+use crate::model::VqBet;
+use crate::optim::{Adam, WeightDecay, clip_grad_norm};
+use crate::prior::{PriorCache, ShardInputs};
+use crate::rng::{Purpose, stream};
+use crate::schedule::lr_at;
+use crate::vqvae::VqVae;
+use rayon::prelude::*;
+
+/// Codes of the chunk of every step `[steps, G]` under the (frozen) quantiser.
+pub(crate) fn all_codes(vq: &VqVae<f32>, prep: &Prepared) -> Vec<u16> {
+    let cd = prep.chunk_dim;
+    let n = prep.chunks.len() / cd;
+    let g_n = vq.rvq.layers;
+    let block = 1024;
+    let mut out = vec![0u16; n * g_n];
+    out.par_chunks_mut(block * g_n).enumerate().for_each(|(b, o)| {
+        let lo = b * block;
+        let rows = o.len() / g_n;
+        let mut c = vq.cache(rows);
+        vq.encode_codes(&prep.chunks[lo * cd..(lo + rows) * cd], rows, &mut c);
+        o.copy_from_slice(&c.codes[..rows * g_n]);
+    });
+    out
+}
+
+/// Per-shard buffers.
+struct Worker {
+    cache: PriorCache<f32>,
+    grads: Vec<f32>,
+    obs: Vec<f32>,
+    chunks: Vec<f32>,
+    codes: Vec<u16>,
+    sums: LossSums,
+}
+
+impl Worker {
+    /// Gathers the tokens of `windows` (indices into `win`) into the shard inputs.
+    fn gather(&mut self, prep: &Prepared, win: &Windows, windows: impl Iterator<Item = usize>, codes: &[u16], g_n: usize) {
+        let (t, cd) = (win.obs_window, prep.chunk_dim);
+        self.obs.clear();
+        self.chunks.clear();
+        self.codes.clear();
+        for w in windows {
+            for &s in &win.tokens[w * t..(w + 1) * t] {
+                let s = s as usize;
+                self.obs.extend_from_slice(&prep.obs_norm[s * OBS_DIM..(s + 1) * OBS_DIM]);
+                self.chunks.extend_from_slice(&prep.chunks[s * cd..(s + 1) * cd]);
+                self.codes.extend_from_slice(&codes[s * g_n..(s + 1) * g_n]);
+            }
+        }
+    }
+}
+
+fn validate(cfg: &ValidConfig, model: &VqBet<f32>, prep: &Prepared, codes: &[u16], table: &[f32], workers: &mut [Worker]) -> Option<LossSums> {
+    let win = &prep.val;
+    if win.is_empty() {
+        return None;
+    }
+    let t = cfg.data.obs_window;
+    let g_n = cfg.vqvae.layers;
+    let idx = spaced(win.len(), cfg.phase2.val_windows);
+    let total_rows = idx.len() * t;
+    let shards: Vec<(usize, &[usize])> = idx.chunks(cfg.phase2.shard_size).enumerate().collect();
+    let mut total = LossSums::default();
+    for round in shards.chunks(workers.len()) {
+        workers.par_iter_mut().zip(round.par_iter()).for_each(|(w, (si, ids))| {
+            w.gather(prep, win, ids.iter().copied(), codes, g_n);
+            let inp = ShardInputs { obs: &w.obs, target_chunks: &w.chunks, target_codes: &w.codes, seqs: ids.len(), t };
+            let mut rng = stream(cfg.seed, Purpose::Validation, *si as u64, 0);
+            w.sums = model.prior.loss_grad(cfg, &model.prior_params, &mut [], &inp, table, total_rows, &mut w.cache, &mut rng, false, false);
+        });
+        for w in workers.iter().take(round.len()) {
+            total.add(&w.sums);
+        }
+    }
+    Some(total)
+}
+
+/// One phase-2 optimiser step over sharded workers (used by the loop and by the benchmarks).
+pub(crate) struct Stepper {
+    workers: Vec<Worker>,
+    grads: Vec<f32>,
+    /// AdamW state.
+    pub(crate) adam: Adam<f32>,
+    sampler: EpochSampler,
+    idx: Vec<u32>,
+}
+
+impl Stepper {
+    pub(crate) fn new(cfg: &ValidConfig, model: &VqBet<f32>, prep: &Prepared) -> Stepper {
+        let p2 = &cfg.phase2;
+        let (t, g_n, cd) = (cfg.data.obs_window, cfg.vqvae.layers, prep.chunk_dim);
+        let n_params = model.prior_params.len();
+        let workers = (0..p2.batch_size.div_ceil(p2.shard_size))
+            .map(|_| Worker {
+                cache: model.prior.cache(p2.shard_size, t),
+                grads: vec![0.0; n_params],
+                obs: Vec::with_capacity(p2.shard_size * t * OBS_DIM),
+                chunks: Vec::with_capacity(p2.shard_size * t * cd),
+                codes: Vec::with_capacity(p2.shard_size * t * g_n),
+                sums: LossSums::default(),
+            })
+            .collect();
+        Stepper {
+            workers,
+            grads: vec![0.0; n_params],
+            adam: Adam::new(model.prior.layout.decay_mask(), p2.betas, p2.eps, p2.weight_decay, WeightDecay::Decoupled),
+            sampler: EpochSampler::new(prep.train.len(), cfg.seed, Purpose::Phase2Batches),
+            idx: Vec::with_capacity(p2.batch_size),
+        }
+    }
+
+    /// Step `step` (0-based): returns the loss sums, the gradient norm before clipping and the lr.
+    pub(crate) fn step(
+        &mut self,
+        cfg: &ValidConfig,
+        model: &mut VqBet<f32>,
+        prep: &Prepared,
+        codes: &[u16],
+        table: &[f32],
+        step: usize,
+    ) -> Result<(LossSums, f64, f64)> {
+        let p2 = &cfg.phase2;
+        let (t, g_n, cd) = (cfg.data.obs_window, cfg.vqvae.layers, prep.chunk_dim);
+        let batch = p2.batch_size;
+        self.sampler.batch(step, batch, &mut self.idx);
+        let lr = lr_at(p2.schedule, p2.lr, p2.warmup_steps, p2.min_lr_fraction, step, p2.steps);
+        {
+            let m: &VqBet<f32> = model;
+            let idx = &self.idx;
+            self.workers.par_iter_mut().enumerate().for_each(|(s, w)| {
+                let lo = s * p2.shard_size;
+                let hi = (lo + p2.shard_size).min(batch);
+                w.gather(prep, &prep.train, idx[lo..hi].iter().map(|&i| i as usize), codes, g_n);
+                w.grads.fill(0.0);
+                let inp = ShardInputs { obs: &w.obs, target_chunks: &w.chunks, target_codes: &w.codes, seqs: hi - lo, t };
+                let mut rng = stream(cfg.seed, Purpose::Phase2Shard, step as u64, s as u64);
+                w.sums = m.prior.loss_grad(cfg, &m.prior_params, &mut w.grads, &inp, table, batch * t, &mut w.cache, &mut rng, true, true);
+            });
+        }
+        let parts: Vec<&[f32]> = self.workers.iter().map(|w| &w.grads[..]).collect();
+        reduce_grads(&mut self.grads, &parts);
+        let mut sums = LossSums::default();
+        for w in &self.workers {
+            sums.add(&w.sums);
+        }
+        let loss = sums.total(&cfg.loss, cd);
+        let gnorm = clip_grad_norm(&mut self.grads, p2.grad_clip);
+        if !loss.is_finite() || !gnorm.is_finite() {
+            return Err(Error::Diverged { phase: 2, step: step + 1, message: format!("loss = {loss}, gradient norm = {gnorm}") });
+        }
+        self.adam.step(&mut model.prior_params, &self.grads, lr);
+        Ok((sums, gnorm, lr))
+    }
+}
+
+/// Runs phase 2 from `state` (or from step 0) to `phase2.steps`.
+pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<TrainState>) -> Result<PhaseEnd> {
+    let (cfg, prep) = (ctx.cfg, ctx.prep);
+    let p2 = &cfg.phase2;
+    let cd = prep.chunk_dim;
+    let codes = all_codes(&model.vqvae, prep);
+    let table = model.vqvae.decode_table();
+    let mut stepper = Stepper::new(cfg, model, prep);
+    let start = match state {
+        Some(s) => {
+            stepper.adam.m = s.m;
+            stepper.adam.v = s.v;
+            stepper.adam.t = s.t;
+            s.step
+        }
+        None => 0,
+    };
+    ctx.observer.on_event(&TrainEvent::PhaseStarted { phase: 2, start_step: start, total_steps: p2.steps });
+    let mut rate = Rate::new();
+    let weak_step = cfg.weak_step();
+    let mut last_saved = None;
+    for step in start..p2.steps {
+        let (sums, gnorm, lr) = stepper.step(cfg, model, prep, &codes, &table, step)?;
+        let done = step + 1;
+        let n = sums.rows.max(1) as f64;
+        let mut row = LogRow {
+            phase: 2,
+            step: done,
+            lr,
+            loss: sums.total(&cfg.loss, cd),
+            focal_primary: Some(sums.focal_primary / n),
+            focal_secondary: Some(sums.focal_secondary / n),
+            offset_l1_px: Some(sums.l1_px(cd)),
+            grad_norm: Some(gnorm),
+            ..Default::default()
+        };
+        if done % p2.val_every == 0 || done == p2.steps {
+            if let Some(v) = validate(cfg, model, prep, &codes, &table, &mut stepper.workers) {
+                row.val_loss = Some(v.total(&cfg.loss, cd));
+                row.val_l1_px = Some(v.l1_px(cd));
+            }
+        }
+        let sps = rate.tick();
+        ctx.observer.on_event(&TrainEvent::Step { row: &row, steps_per_sec: sps });
+        ctx.rows.push(row);
+        if done == weak_step {
+            let path = ctx.rd.weak();
+            checkpoint::save(&path, model, None, &[("role", "weak".into()), ("phase2_step", done.to_string())])?;
+            ctx.observer.on_event(&TrainEvent::CheckpointSaved { path: &path, kind: CheckpointKind::Weak });
+        }
+        if done % p2.checkpoint_every == 0 && done < p2.steps {
+            let st = TrainState::from_adam(2, done, &stepper.adam, prep.fingerprint);
+            last_saved = Some((done, ctx.save_periodic(model, &st)?));
+        }
+        if ctx.observer.should_stop() {
+            let path = match last_saved {
+                Some((s, ref p)) if s == done => p.clone(),
+                _ => ctx.save_periodic(model, &TrainState::from_adam(2, done, &stepper.adam, prep.fingerprint))?,
+            };
+            return Ok(PhaseEnd::Stopped(path));
+        }
+    }
+    Ok(PhaseEnd::Done)
+}

@@ -1,0 +1,64 @@
+//! The shipped TOML presets equal the built-in ones, parse errors name the field, and the official
+//! architecture has the reference parameter counts.
+
+use std::path::PathBuf;
+use vqbet::model::PriorArch;
+use vqbet::vqvae::VqVaeArch;
+use vqbet::{Error, Params};
+
+fn config_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
+#[test]
+fn shipped_presets_match_the_builtin_ones() {
+    assert_eq!(Params::load(&config_dir().join("vqbet-official.toml")).unwrap(), Params::official());
+    assert_eq!(Params::load(&config_dir().join("vqbet-cpu.toml")).unwrap(), Params::cpu());
+    for p in [Params::official(), Params::cpu(), Params::tiny()] {
+        assert_eq!(Params::from_toml_str(&p.to_toml(), "round trip").unwrap(), p);
+    }
+}
+
+fn parse_err(text: &str) -> String {
+    match Params::from_toml_str(text, "test.toml") {
+        Err(e @ Error::ConfigParse { .. }) => e.to_string(),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn parse_errors_name_the_field() {
+    let good = Params::cpu().to_toml();
+    let typo = good.replace("n_layer = 4", "n_layers = 4");
+    let e = parse_err(&typo);
+    assert!(e.contains("n_layers") && e.contains("test.toml"), "{e}");
+    let missing = good.replace("weak_fraction = 0.1\n", "");
+    assert!(parse_err(&missing).contains("weak_fraction"));
+    let wrong_type = good.replace("batch_size = 256", "batch_size = \"many\"");
+    assert!(parse_err(&wrong_type).contains("batch_size"));
+    let bad_enum = good.replace("offset_codes = \"sampled\"", "offset_codes = \"nearest\"");
+    assert!(parse_err(&bad_enum).contains("nearest"));
+    // Values that parse but are out of range fail in check(), naming the dotted field.
+    let zero = good.replace("val_every = 500", "val_every = 0");
+    let e = Params::from_toml_str(&zero, "t").unwrap().check().unwrap_err();
+    assert!(e.to_string().contains("phase2.val_every"), "{e}");
+}
+
+#[test]
+fn official_architecture_has_the_reference_parameter_counts() {
+    // Counts obtained by instantiating the official repository's own GPT / MLP / EncoderMLP classes
+    // (vqbet-reference.md §5): GPT 1,083,240; bin head 1,345,568; offset head 1,640,768;
+    // VQ encoder 83,968; decoder 83,466.
+    let cfg = Params::official().check().unwrap();
+    let prior = PriorArch::new(&cfg);
+    assert_eq!(prior.layout.count_prefix("gpt."), 1_083_240);
+    assert_eq!(prior.layout.count_prefix("bin_head."), 1_345_568);
+    assert_eq!(prior.layout.count_prefix("offset_head."), 1_640_768);
+    assert_eq!(prior.layout.len(), 4_069_576);
+    let vq = VqVaeArch::new(&cfg);
+    assert_eq!(vq.layout.count_prefix("vqvae.encoder."), 83_968);
+    assert_eq!(vq.layout.count_prefix("vqvae.decoder."), 83_466);
+    // The CPU preset is the 1.19 M-parameter model of the feasibility study.
+    let cpu = PriorArch::new(&Params::cpu().check().unwrap());
+    assert!((1_150_000..1_230_000).contains(&cpu.layout.len()), "{}", cpu.layout.len());
+}
