@@ -8,9 +8,10 @@ use serde::Serialize;
 pub enum BenchCmd {
     /// Policy decision and training-step timings of a VQ-BeT preset with random weights.
     ///
-    /// Prints one JSON line of medians: `decision_ms` (one decision at batch 1: a GPT forward and
-    /// `--samples` code samples), `bid_decision_ms` (N = 20 strong + 20 weak samples, sequential) and
-    /// `bid_decision_parallel_ms` (the two policies on two threads), `train_step_ms` (one phase-2
+    /// Prints one JSON line of medians: `decision_ms` (one decision at batch 1 on one thread: a GPT
+    /// forward and `--samples` code samples), `decision_2threads_ms` (the same with the two heads on two
+    /// threads), `bid_decision_ms` (N = 20 strong + 20 weak samples on one thread) and
+    /// `bid_decision_2threads_ms` (the two policies on two threads), `train_step_ms` (one phase-2
     /// training step at the preset's batch size on `--threads` threads), and `threads`.
     Policy(PolicyArgs),
 }
@@ -40,8 +41,9 @@ struct PolicyReport {
     preset: String,
     samples: usize,
     decision_ms: f64,
+    decision_2threads_ms: f64,
     bid_decision_ms: f64,
-    bid_decision_parallel_ms: f64,
+    bid_decision_2threads_ms: f64,
     train_step_ms: f64,
     train_batch: usize,
     threads: usize,
@@ -57,19 +59,44 @@ pub fn run(c: BenchCmd) -> Result<()> {
 fn policy(a: PolicyArgs) -> Result<()> {
     use vqbet::bench;
     anyhow::ensure!(a.samples > 0, "--samples must be > 0");
-    anyhow::ensure!(a.decisions > 0 && a.train_steps > 0, "--decisions and --train-steps must be > 0");
-    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(
+        a.decisions > 0 && a.train_steps > 0,
+        "--decisions and --train-steps must be > 0"
+    );
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     anyhow::ensure!(threads > 0, "--threads must be > 0");
     let cfg = vqbet::Params::preset(&a.preset)?.check()?;
     let mut strong = bench::random_policy(&cfg, 0);
     let mut weak = bench::random_policy(&cfg, 1);
     let pb = crate::progress::bar(3, "bench");
     pb.set_message("decisions");
-    let decision = bench::median(&bench::decision_times(&mut strong, a.samples, 1, a.decisions)?);
+    let decision = bench::median(&bench::decision_times(
+        &mut strong,
+        a.samples,
+        1,
+        a.decisions,
+    )?);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .context("starting 2 threads")?;
+    strong.set_parallel_heads(true);
+    let decision_2 =
+        pool.install(|| bench::decision_times(&mut strong, a.samples, 1, a.decisions))?;
+    let decision_2 = bench::median(&decision_2);
+    strong.set_parallel_heads(false);
     pb.inc(1);
-    let bid = bench::median(&bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, false)?);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().context("starting 2 threads")?;
-    let bid_par = pool.install(|| bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, true))?;
+    let bid = bench::median(&bench::strong_weak_times(
+        &mut strong,
+        &mut weak,
+        20,
+        a.decisions,
+        false,
+    )?);
+    let bid_par =
+        pool.install(|| bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, true))?;
     let bid_par = bench::median(&bid_par);
     pb.inc(1);
     pb.set_message("training steps");
@@ -80,8 +107,9 @@ fn policy(a: PolicyArgs) -> Result<()> {
         preset: a.preset,
         samples: a.samples,
         decision_ms: decision,
+        decision_2threads_ms: decision_2,
         bid_decision_ms: bid,
-        bid_decision_parallel_ms: bid_par,
+        bid_decision_2threads_ms: bid_par,
         train_step_ms: train,
         train_batch: cfg.phase2.batch_size,
         threads,

@@ -1,12 +1,173 @@
-//! `cargo xtask eval`: policy evaluation.
+//! `cargo xtask eval`: score a VQ-BeT checkpoint on Push-T with any selector, action horizon and noise.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use eval::grid::{RunConfig, SelectorSpec};
+use eval::noise::NoiseParams;
+use eval::policy::VqBetPolicy;
+use eval::rollout::RolloutParams;
+use pusht_sim::EnvParams;
+
+use crate::io::print_json;
+use crate::progress::bar;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
-pub struct EvalArgs {}
+#[command(long_about = "Evaluate a checkpoint on Push-T: episodes start from the diffusion_policy legacy \
+reset with seeds --seed-start + i; at every decision (each --ah steps) the policy draws --samples chunks \
+(and the weak policy as many, for selectors that use it) and the selector picks one. Success = coverage \
+> 0.95 within 300 steps. A progress bar goes to stderr; the last line on stdout is one JSON object \
+{\"success_rate\", \"mean_max_coverage\", \"mean_steps\", \"episodes\", \"successes\", ...}.")]
+pub struct EvalArgs {
+    /// Strong policy checkpoint (safetensors).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Weak policy checkpoint for forward contrast (default: weak.safetensors beside --checkpoint).
+    #[arg(long)]
+    weak: Option<PathBuf>,
+    /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference.
+    #[arg(long, default_value = "random")]
+    selector: String,
+    /// Action horizon: 1 = closed loop, 3 = open loop (1..=chunk length).
+    #[arg(long, default_value_t = 1)]
+    ah: usize,
+    /// Episodes to run.
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    /// Reset seed of the first episode (100000: the official test seeds).
+    #[arg(long, default_value_t = 100_000)]
+    seed_start: u64,
+    /// Evaluation seed: drives sampling and noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Action-noise level η (official BID scheme).
+    #[arg(long, default_value_t = 0.0)]
+    noise: f64,
+    /// Use the AR(1) Gaussian noise scheme instead of the official one.
+    #[arg(long)]
+    gaussian_noise: bool,
+    /// Samples per decision N (strong; the weak policy draws as many).
+    #[arg(long, default_value_t = 20)]
+    samples: usize,
+    /// Sampling temperature.
+    #[arg(long, default_value_t = 1.0)]
+    temperature: f32,
+    /// TV-BID / SW-BID sharpness s.
+    #[arg(long, default_value_t = 1.0)]
+    s: f64,
+    /// Histogram bins per axis b.
+    #[arg(long, default_value_t = 12)]
+    bins: usize,
+    /// Sliding-window length CQ (sw-bid).
+    #[arg(long, default_value_t = 4)]
+    window: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn spec(a: &EvalArgs) -> Result<SelectorSpec> {
+    Ok(match a.selector.as_str() {
+        "random" => SelectorSpec::Random,
+        "coherence" => SelectorSpec::Coherence,
+        "contrast" => SelectorSpec::Contrast,
+        "bid" => SelectorSpec::Bid,
+        "bid-reference" => SelectorSpec::BidReference,
+        "tv-bid" => SelectorSpec::TvBid { s: a.s, bins: a.bins },
+        "sw-bid" => SelectorSpec::SwBid {
+            s: a.s,
+            bins: a.bins,
+            window: a.window,
+        },
+        other => bail!(
+            "--selector {other:?} is not one of random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference"
+        ),
+    })
+}
 
 /// Runs `eval`.
-pub fn run(_a: EvalArgs) -> Result<()> {
-    bail!("`eval` is not implemented yet (issue 5)")
+pub fn run(a: EvalArgs) -> Result<()> {
+    if a.episodes == 0 {
+        bail!("--episodes must be >= 1");
+    }
+    let selector = spec(&a)?;
+    let config = RunConfig {
+        ah: a.ah,
+        noise: a.noise,
+        selector,
+    };
+    let noise = if a.gaussian_noise {
+        NoiseParams::ar1(a.noise)
+    } else {
+        NoiseParams::official(a.noise)
+    };
+    let rollout = RolloutParams {
+        ah: a.ah,
+        n_samples: a.samples,
+        n_weak: a.samples,
+        temperature: a.temperature,
+        noise,
+        env_seed_start: a.seed_start,
+        ..RolloutParams::default()
+    };
+    let strong = VqBetPolicy::load(&a.checkpoint).context("--checkpoint")?;
+    let weak = if selector.needs_weak() {
+        let path = a
+            .weak
+            .clone()
+            .unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
+        VqBetPolicy::load(&path).with_context(|| format!("--weak (selector {} needs a weak policy)", a.selector))?
+    } else {
+        strong.clone()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("building the thread pool")?;
+    let pb = bar(a.episodes as u64, "eval");
+    let wins = AtomicU64::new(0);
+    let done = AtomicU64::new(0);
+    let start = std::time::Instant::now();
+    let results = pool.install(|| {
+        eval::sweep::run_episodes(
+            &config,
+            &rollout,
+            &bid::Params::default(),
+            a.seed,
+            0..a.episodes,
+            &strong,
+            &weak,
+            &EnvParams::default(),
+            &|r| {
+                let w = wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                pb.set_message(format!("success {:.1} %", 100.0 * w as f64 / d as f64));
+                pb.inc(1);
+            },
+        )
+    })?;
+    pb.finish_and_clear();
+    let n = results.len() as f64;
+    let successes = results.iter().filter(|r| r.success).count();
+    let mean = |f: &dyn Fn(&eval::results::EpisodeResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+    let tvds: Vec<f64> = results.iter().filter_map(|r| r.mean_tvd).collect();
+    print_json(&serde_json::json!({
+        "success_rate": successes as f64 / n,
+        "mean_max_coverage": mean(&|r| r.max_coverage),
+        "mean_final_coverage": mean(&|r| r.final_coverage),
+        "mean_steps": mean(&|r| r.steps as f64),
+        "episodes": results.len(),
+        "successes": successes,
+        "mean_tvd": (!tvds.is_empty()).then(|| tvds.iter().sum::<f64>() / tvds.len() as f64),
+        "selector": selector.label(),
+        "ah": a.ah,
+        "noise": a.noise,
+        "samples": a.samples,
+        "temperature": a.temperature,
+        "seed_start": a.seed_start,
+        "seed": a.seed,
+        "wall_s": start.elapsed().as_secs_f64(),
+    }))
 }

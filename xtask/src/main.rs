@@ -10,6 +10,7 @@ mod bid_cmd;
 mod dataset_cmd;
 mod demos_cmd;
 mod eval_cmd;
+mod interrupt;
 mod io;
 mod policy_cmd;
 mod progress;

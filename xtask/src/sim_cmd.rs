@@ -1,15 +1,236 @@
-//! `cargo xtask sim`: Push-T simulator utilities.
+//! `cargo xtask sim`: Push-T simulator utilities (JSON in, JSON out, so Python users can diff
+//! against gym-pusht).
 
-use anyhow::{Result, bail};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use pusht_sim::render::{Scene, encode_gif, encode_png, render};
+use pusht_sim::{Engine, EnvParams, Pose, PushTEnv, ResetOrder, coverage};
+use serde::{Deserialize, Serialize};
+
+use crate::io;
 
 /// `sim` subcommands.
 #[derive(clap::Subcommand)]
 pub enum SimCmd {
     /// Roll out actions from an initial state.
-    Rollout,
+    ///
+    /// stdin: `{"init": [ax, ay, bx, by, angle], "actions": [[x, y], ...], "order": "legacy"|"exact"}`
+    /// (`order` defaults to "legacy", gym-pusht's `reset_to_state`). stdout: `{"init_state": [5],
+    /// "steps": [{"state": [5], "coverage", "reward", "success", "terminated"}, ...]}` with one entry
+    /// per action (the rollout does not stop at success). States are
+    /// `[agent_x, agent_y, block_x, block_y, angle mod 2π]`.
+    Rollout {
+        #[command(flatten)]
+        engine: EngineArg,
+    },
+    /// Goal coverage of block poses. stdin: `{"poses": [[x, y, angle], ...]}` (body-origin poses);
+    /// stdout: `{"coverage": [...]}`.
+    Coverage,
+    /// First observations of diffusion_policy's legacy resets. stdin: `{"seeds": [0, 1, ...]}`
+    /// (numpy `RandomState` seeds, 0..2^32); stdout: `{"states": [[5], ...]}`.
+    Reset {
+        #[command(flatten)]
+        engine: EngineArg,
+    },
+    /// Render an episode to an animated GIF (or its last frame to a PNG).
+    ///
+    /// The episode starts from the legacy reset of `--seed` and applies the actions of `--actions`
+    /// (a JSON file: `[[x, y], ...]` or `{"actions": [[x, y], ...]}`); without actions it is the
+    /// single start frame.
+    Render {
+        /// Reset seed (diffusion_policy's legacy sampler).
+        #[arg(long)]
+        seed: u32,
+        /// JSON file of actions (absolute target positions).
+        #[arg(long)]
+        actions: Option<PathBuf>,
+        /// Output file: `.gif` (animation) or `.png` (last frame).
+        #[arg(long)]
+        out: PathBuf,
+        /// Frame size in pixels (square; 96 is the reference observation size).
+        #[arg(long, default_value_t = 256)]
+        size: u32,
+        /// GIF frames per second (the environment runs at 10 Hz).
+        #[arg(long, default_value_t = 10)]
+        fps: u32,
+        #[command(flatten)]
+        engine: EngineArg,
+    },
+}
+
+/// The contact solver to use.
+#[derive(clap::Args)]
+pub struct EngineArg {
+    /// Contact solver: `chipmunk` (pymunk's algorithm, default) or `rapier` (rapier2d).
+    #[arg(long, default_value = "chipmunk", value_parser = ["chipmunk", "rapier"])]
+    engine: String,
+}
+
+impl EngineArg {
+    fn env(&self) -> Result<PushTEnv> {
+        let engine = if self.engine == "rapier" { Engine::Rapier } else { Engine::Chipmunk };
+        // Rollouts may be longer than an episode: never truncate them here.
+        let params = EnvParams { engine, max_episode_steps: u32::MAX, ..EnvParams::default() };
+        Ok(PushTEnv::new(params)?)
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RolloutIn {
+    init: Vec<f64>,
+    actions: Vec<Vec<f64>>,
+    #[serde(default)]
+    order: Option<String>,
+}
+
+#[derive(Serialize)]
+struct StepOut {
+    state: [f64; 5],
+    coverage: f64,
+    reward: f64,
+    success: bool,
+    terminated: bool,
+}
+
+#[derive(Serialize)]
+struct RolloutOut {
+    init_state: [f64; 5],
+    steps: Vec<StepOut>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CoverageIn {
+    poses: Vec<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+struct CoverageOut {
+    coverage: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResetIn {
+    seeds: Vec<u32>,
+}
+
+#[derive(Serialize)]
+struct ResetOut {
+    states: Vec<[f64; 5]>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ActionsFile {
+    Bare(Vec<Vec<f64>>),
+    Wrapped { actions: Vec<Vec<f64>> },
+}
+
+/// `values` as `[f64; N]`, checking the length and that every number is finite.
+fn fixed<const N: usize>(what: &str, values: &[f64]) -> Result<[f64; N]> {
+    if values.len() != N {
+        bail!("{what} must have {N} numbers, got {}", values.len());
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        bail!("{what}[{i}] must be finite, got {}", values[i]);
+    }
+    Ok(std::array::from_fn(|i| values[i]))
+}
+
+fn actions_of(rows: &[Vec<f64>]) -> Result<Vec<[f64; 2]>> {
+    rows.iter().enumerate().map(|(k, a)| fixed::<2>(&format!("actions[{k}]"), a)).collect()
+}
+
+fn order_of(order: Option<&str>) -> Result<ResetOrder> {
+    match order {
+        None | Some("legacy") => Ok(ResetOrder::Legacy),
+        Some("exact") => Ok(ResetOrder::Exact),
+        Some(other) => bail!("order must be \"legacy\" or \"exact\", got {other:?}"),
+    }
 }
 
 /// Runs a `sim` subcommand.
-pub fn run(_c: SimCmd) -> Result<()> {
-    bail!("`sim` is not implemented yet (issue 3)")
+pub fn run(c: SimCmd) -> Result<()> {
+    match c {
+        SimCmd::Rollout { engine } => {
+            let input: RolloutIn = io::read_stdin_json("rollout")?;
+            let init = fixed::<5>("init", &input.init)?;
+            let actions = actions_of(&input.actions)?;
+            let order = order_of(input.order.as_deref())?;
+            let mut env = engine.env()?;
+            let init_state = env.reset_to_state(init, order)?.state;
+            let mut steps = Vec::with_capacity(actions.len());
+            for a in actions {
+                let r = env.step(a)?;
+                steps.push(StepOut {
+                    state: r.obs.state,
+                    coverage: r.coverage,
+                    reward: r.reward,
+                    success: r.success,
+                    terminated: r.terminated,
+                });
+            }
+            io::print_json(&RolloutOut { init_state, steps })
+        }
+        SimCmd::Coverage => {
+            let input: CoverageIn = io::read_stdin_json("coverage")?;
+            let coverage = input
+                .poses
+                .iter()
+                .enumerate()
+                .map(|(k, p)| fixed::<3>(&format!("poses[{k}]"), p).map(|p| coverage(&Pose::new(p[0], p[1], p[2]))))
+                .collect::<Result<Vec<_>>>()?;
+            io::print_json(&CoverageOut { coverage })
+        }
+        SimCmd::Reset { engine } => {
+            let input: ResetIn = io::read_stdin_json("reset")?;
+            let mut env = engine.env()?;
+            let states = input.seeds.iter().map(|&s| env.reset(s).state).collect();
+            io::print_json(&ResetOut { states })
+        }
+        SimCmd::Render { seed, actions, out, size, fps, engine } => {
+            let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+            if !matches!(ext.as_deref(), Some("gif" | "png")) {
+                bail!("--out must end in .gif or .png, got {}", out.display());
+            }
+            if !(1..=4096).contains(&size) {
+                bail!("--size must be in 1..=4096, got {size}");
+            }
+            let actions = match &actions {
+                Some(path) => {
+                    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+                    let file: ActionsFile = serde_json::from_str(&text)
+                        .with_context(|| format!("parsing {} (expected [[x, y], ...] or {{\"actions\": [[x, y], ...]}})", path.display()))?;
+                    let (ActionsFile::Bare(rows) | ActionsFile::Wrapped { actions: rows }) = file;
+                    actions_of(&rows)?
+                }
+                None => Vec::new(),
+            };
+            let scenes = seed_episode(&engine, seed, &actions)?;
+            let bytes = if ext.as_deref() == Some("png") {
+                encode_png(&render(scenes.last().expect("at least the start frame"), size))?
+            } else {
+                encode_gif(&scenes, size, fps)?
+            };
+            io::write_atomic(&out, &bytes)?;
+            eprintln!("wrote {} ({} frames, {size}x{size})", out.display(), scenes.len());
+            Ok(())
+        }
+    }
+}
+
+/// The frames of an episode from the legacy reset of `seed`: the start, then one per action with
+/// its target marker. (Other episode sources, such as a dataset episode, plug in beside this.)
+fn seed_episode(engine: &EngineArg, seed: u32, actions: &[[f64; 2]]) -> Result<Vec<Scene>> {
+    let mut env = engine.env()?;
+    let start = env.reset(seed);
+    let mut scenes = vec![Scene::from_state(&start.state, None)];
+    for &a in actions {
+        let r = env.step(a)?;
+        scenes.push(Scene { agent: r.obs.agent(), block: r.obs.block(), action: Some(a) });
+    }
+    Ok(scenes)
 }

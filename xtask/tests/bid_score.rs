@@ -138,6 +138,12 @@ fn bad_input_fails_with_a_message_naming_the_field() {
         r["params"]["decay"] = 2.0.into();
         v.push((r, "decay"));
         let mut r = request();
+        r["params"]["bins"] = (-3).into();
+        v.push((r, "expected params.bins: an integer >= 1"));
+        let mut r = request();
+        r["ah"] = "1".into();
+        v.push((r, "expected ah: an integer"));
+        let mut r = request();
         r["params"]["knn"] = "most".into();
         v.push((r, "knn"));
         let mut r = request();

@@ -94,9 +94,12 @@ impl Soa {
 /// `k` must be in `1..=v.len()`.
 pub(crate) fn k_smallest(v: &mut [f32], k: usize) -> &[f32] {
     debug_assert!(k >= 1 && k <= v.len());
-    if k < v.len() {
-        v.select_nth_unstable_by(k - 1, f32::total_cmp);
+    // Small rows (the usual N = 20..40): a full sort beats selection + sort.
+    if v.len() <= 64 {
+        v.sort_unstable_by(f32::total_cmp);
+        return &v[..k];
     }
+    v.select_nth_unstable_by(k - 1, f32::total_cmp);
     let head = &mut v[..k];
     head.sort_unstable_by(f32::total_cmp);
     head

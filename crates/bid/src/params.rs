@@ -150,6 +150,85 @@ mod knn_serde {
     }
 }
 
+/// Deserialisers whose type errors name the field (serde_json alone reports only line and column).
+#[cfg(feature = "serde")]
+pub(crate) mod named {
+    use serde::Deserializer;
+    use serde::de::{self, Visitor};
+    use std::fmt;
+
+    struct Number(&'static str);
+
+    impl Visitor<'_> for Number {
+        type Value = f64;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "params.{}: a number", self.0)
+        }
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+            Ok(v)
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+            Ok(v as f64)
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+            Ok(v as f64)
+        }
+    }
+
+    struct Count(&'static str);
+
+    impl Visitor<'_> for Count {
+        type Value = usize;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "params.{}: an integer >= 1", self.0)
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<usize, E> {
+            usize::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Unsigned(v), &self))
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<usize, E> {
+            if v >= 0 {
+                self.visit_u64(v as u64)
+            } else {
+                Err(E::invalid_value(de::Unexpected::Signed(v), &self))
+            }
+        }
+    }
+
+    struct Int(&'static str);
+
+    impl Visitor<'_> for Int {
+        type Value = i64;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "{}: an integer", self.0)
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<i64, E> {
+            Ok(v)
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<i64, E> {
+            i64::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Unsigned(v), &self))
+        }
+    }
+
+    /// The action horizon of a score request.
+    pub(crate) fn ah<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
+        d.deserialize_i64(Int("ah"))
+    }
+
+    macro_rules! field {
+        ($name:ident, $visitor:ident, $ty:ty, $method:ident) => {
+            pub(super) fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<$ty, D::Error> {
+                d.$method($visitor(stringify!($name)))
+            }
+        };
+    }
+    field!(decay, Number, f64, deserialize_f64);
+    field!(s, Number, f64, deserialize_f64);
+    field!(gamma, Number, f64, deserialize_f64);
+    field!(sigma, Number, f64, deserialize_f64);
+    field!(bins, Count, usize, deserialize_u64);
+    field!(window, Count, usize, deserialize_u64);
+}
+
 /// Unchecked selector hyper-parameters; see the module table for meanings and defaults.
 ///
 /// In JSON every field is optional (missing fields take their defaults) and unknown fields are rejected.
@@ -161,18 +240,24 @@ mod knn_serde {
 )]
 pub struct Params {
     /// ρ of backward coherence, `(0, 1]`.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::decay"))]
     pub decay: f64,
     /// TVD sharpness s, `≥ 0`.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::s"))]
     pub s: f64,
     /// γ of the TVD weights, `(0, 1]`.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::gamma"))]
     pub gamma: f64,
     /// Histogram bins per axis b.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::bins"))]
     pub bins: usize,
     /// Histogram bounds `[[lo_x, lo_y], [hi_x, hi_y]]`.
     pub bounds: [[f64; 2]; 2],
     /// Sliding window length CQ.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::window"))]
     pub window: usize,
     /// Fixed mix σ of the `bid` selector.
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "named::sigma"))]
     pub sigma: f64,
     /// Per-step distance.
     pub distance: Distance,

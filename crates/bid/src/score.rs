@@ -61,6 +61,10 @@ pub struct ScoreRequest {
     #[cfg_attr(feature = "serde", serde(default))]
     pub previous_samples: Vec<Vec<Vec<Vec<f64>>>>,
     /// Action horizon AH (signed, so that a negative value gets a message naming `ah`).
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::params::named::ah")
+    )]
     pub ah: i64,
     /// Selector parameters.
     #[cfg_attr(feature = "serde", serde(default))]

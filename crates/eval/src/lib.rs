@@ -4,12 +4,15 @@
 //! and per-decision traces, a resumable results store ([`store`]), sweeps over the paper's grid, summary
 //! statistics ([`stats`]), and the tables, figures and reports of the reproduction.
 
+pub mod assemble;
+pub mod bridge;
 pub mod claims;
 pub mod error;
 pub mod figures;
 pub mod grid;
 pub mod noise;
 pub mod paper;
+pub mod pipeline;
 pub mod policy;
 pub mod report;
 pub mod results;

@@ -71,6 +71,43 @@ pub fn rollout_for(config: &RunConfig, spec: &SweepSpec) -> RolloutParams {
     r
 }
 
+/// Runs episodes `episodes` of `config` under evaluation seed `seed` in parallel (rayon), collected in
+/// episode order; `on_episode` is called (from worker threads) after each one finishes.
+pub fn run_episodes<P: ChunkPolicy + Sync>(
+    config: &RunConfig,
+    rollout: &RolloutParams,
+    selector: &bid::Params,
+    seed: u64,
+    episodes: std::ops::Range<usize>,
+    strong: &P,
+    weak: &P,
+    env_params: &EnvParams,
+    on_episode: &(dyn Fn(&EpisodeResult) + Sync),
+) -> Result<Vec<EpisodeResult>> {
+    rollout.check(strong.chunk_len())?;
+    // Fail on bad settings before spawning work.
+    build_selector(config, selector)?;
+    PushTEnv::new(env_params.clone()).map_err(|e| EvalError::Config(e.to_string()))?;
+    let needs_weak = config.selector.needs_weak();
+    let results: Vec<Result<EpisodeResult>> = episodes
+        .into_par_iter()
+        .map_init(
+            || {
+                let env = PushTEnv::new(env_params.clone()).expect("checked above");
+                let sel = build_selector(config, selector).expect("checked above");
+                (env, sel, strong.clone(), weak.clone(), Scratch::default())
+            },
+            |(env, sel, s, w, scratch), ep| {
+                let w = needs_weak.then_some(w);
+                let r = run_episode(env, s, w, sel.as_mut(), rollout, seed, ep, scratch, None)?;
+                on_episode(&r);
+                Ok(r)
+            },
+        )
+        .collect();
+    results.into_iter().collect()
+}
+
 /// Evaluates one unit: its episodes in parallel, collected in order.
 pub fn run_unit<P: ChunkPolicy + Sync>(
     unit: &WorkUnit,
@@ -80,28 +117,21 @@ pub fn run_unit<P: ChunkPolicy + Sync>(
     env_params: &EnvParams,
 ) -> Result<UnitRecord> {
     let rollout = rollout_for(&unit.config, spec);
-    rollout.check(strong.chunk_len())?;
-    let needs_weak = unit.config.selector.needs_weak();
-    let episodes: Vec<Result<EpisodeResult>> = (unit.first_episode..unit.first_episode + unit.episodes)
-        .into_par_iter()
-        .map_init(
-            || {
-                let env = PushTEnv::new(env_params.clone()).map_err(|e| EvalError::Config(e.to_string()));
-                let sel = build_selector(&unit.config, &spec.selector);
-                (env, sel, strong.clone(), weak.clone(), Scratch::default())
-            },
-            |(env, sel, s, w, scratch), ep| {
-                let env = env.as_mut().map_err(|e| EvalError::Config(e.to_string()))?;
-                let sel = sel.as_mut().map_err(|e| EvalError::Config(e.to_string()))?;
-                let w = needs_weak.then_some(w);
-                run_episode(env, s, w, sel.as_mut(), &rollout, unit.seed, ep, scratch, None)
-            },
-        )
-        .collect();
+    let episodes = run_episodes(
+        &unit.config,
+        &rollout,
+        &spec.selector,
+        unit.seed,
+        unit.first_episode..unit.first_episode + unit.episodes,
+        strong,
+        weak,
+        env_params,
+        &|_| {},
+    )?;
     Ok(UnitRecord {
         key: unit.key(),
         unit: *unit,
-        episodes: episodes.into_iter().collect::<Result<Vec<_>>>()?,
+        episodes,
     })
 }
 

@@ -106,3 +106,36 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
     run(&s, Shard::ALL, &part, 1, None);
     assert_eq!(records(&part), records(&full));
 }
+
+#[test]
+fn records_become_a_report_with_tables_figures_and_claims() {
+    let s = spec();
+    let path = tmp("report");
+    run(&s, Shard::ALL, &path, 2, None);
+    let recs = records(&path);
+    let sums = eval::results::summarise(&recs, 200);
+    assert_eq!(sums.len(), s.grid.configs().len());
+    let dir = path.parent().unwrap().join("out");
+    let a = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
+    assert!(a.table1_md.contains("TVD-BID") && a.table1_md.contains("SW-BID"));
+    assert!(a.table2_md.contains("tv-bid(s=1,b=12)"));
+    assert_eq!(a.figures.len(), 4, "Figures 1, 2 and success vs noise at AH 1 and 3");
+    let input = eval::report::ReportInput {
+        title: "tiny".into(),
+        preamble: vec![],
+        table1_md: a.table1_md.clone(),
+        table2_md: a.table2_md.clone(),
+        claims: a.claims.clone(),
+        figures: a.figures.clone(),
+        gifs: vec![],
+        summaries: sums.clone(),
+        sections: vec![],
+        config_text: String::new(),
+        version: "test".into(),
+    };
+    let files = eval::report::write(&input, &dir).unwrap();
+    let html = std::fs::read_to_string(files.html).unwrap();
+    assert!(html.contains("<svg") && html.contains("Which of the paper"));
+    let csv = std::fs::read_to_string(files.csv).unwrap();
+    assert_eq!(csv.lines().count(), sums.len() + 1);
+}

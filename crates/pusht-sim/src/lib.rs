@@ -25,3 +25,7 @@ pub use error::{Result, SimError};
 pub use geometry::{GOAL_POSE, Pose, keypoints, vertices, wrap_angle};
 pub use legacy_rng::LegacyRng;
 pub use params::{ContactTiming, Engine, EnvParams, ValidEnvParams};
+
+/// Push-T datasets in diffusion_policy's zarr v2 layout (feature `zarr`).
+#[cfg(feature = "zarr")]
+pub mod dataset;

@@ -23,14 +23,21 @@ fn decisions(c: &mut Criterion) {
         for (batch, n) in [(1usize, 16usize), (1, 40), (8, 16)] {
             let obs = obs_windows(batch);
             g.bench_function(format!("{preset}/batch{batch}/N{n}"), |b| {
-                b.iter(|| strong.sample(black_box(&obs), n, 1.0, &mut rng, &mut out).unwrap())
+                b.iter(|| {
+                    strong
+                        .sample(black_box(&obs), n, 1.0, &mut rng, &mut out)
+                        .unwrap()
+                })
             });
         }
         let obs = obs_windows(1);
         g.bench_function(format!("{preset}/batch1/strong20+weak20"), |b| {
             b.iter(|| {
-                strong.sample(black_box(&obs), 20, 1.0, &mut rng, &mut out).unwrap();
-                weak.sample(black_box(&obs), 20, 1.0, &mut rng, &mut out_w).unwrap();
+                strong
+                    .sample(black_box(&obs), 20, 1.0, &mut rng, &mut out)
+                    .unwrap();
+                weak.sample(black_box(&obs), 20, 1.0, &mut rng, &mut out_w)
+                    .unwrap();
             })
         });
     }
@@ -47,9 +54,10 @@ fn train_steps(c: &mut Criterion) {
         let cfg = Params::preset(preset).unwrap().check().unwrap();
         let mut tb = TrainStepBench::new(&cfg, threads).unwrap();
         tb.step().unwrap();
-        g.bench_function(format!("{preset}/batch{}/threads{threads}", cfg.phase2.batch_size), |b| {
-            b.iter(|| tb.step().unwrap())
-        });
+        g.bench_function(
+            format!("{preset}/batch{}/threads{threads}", cfg.phase2.batch_size),
+            |b| b.iter(|| tb.step().unwrap()),
+        );
     }
     g.finish();
 }

@@ -17,7 +17,10 @@ use std::time::Instant;
 
 /// Push-T-like observation statistics (pixels in `[0, 512]`).
 pub fn pusht_stats() -> ObsStats {
-    ObsStats { min: [0.0; OBS_DIM], max: [512.0; OBS_DIM] }
+    ObsStats {
+        min: [0.0; OBS_DIM],
+        max: [512.0; OBS_DIM],
+    }
 }
 
 /// A policy with the preset's architecture and the reference initialisation.
@@ -45,11 +48,20 @@ pub fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
-    if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) }
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
 }
 
 /// Milliseconds of `iters` decisions of `n` samples for `batch` windows (after 10 warm-up calls).
-pub fn decision_times(policy: &mut Policy, n: usize, batch: usize, iters: usize) -> Result<Vec<f64>> {
+pub fn decision_times(
+    policy: &mut Policy,
+    n: usize,
+    batch: usize,
+    iters: usize,
+) -> Result<Vec<f64>> {
     let obs = obs_windows(batch);
     let mut out = Samples::default();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
@@ -67,13 +79,26 @@ pub fn decision_times(policy: &mut Policy, n: usize, batch: usize, iters: usize)
 
 /// Milliseconds of `iters` BID decisions at batch 1: `n` samples from `strong` and `n` from `weak`,
 /// sequentially or with `rayon::join` (two threads of the current pool).
-pub fn strong_weak_times(strong: &mut Policy, weak: &mut Policy, n: usize, iters: usize, parallel: bool) -> Result<Vec<f64>> {
+pub fn strong_weak_times(
+    strong: &mut Policy,
+    weak: &mut Policy,
+    n: usize,
+    iters: usize,
+    parallel: bool,
+) -> Result<Vec<f64>> {
     let obs = obs_windows(1);
     let (mut a, mut b) = (Samples::default(), Samples::default());
     let (mut ra, mut rb) = (ChaCha8Rng::seed_from_u64(1), ChaCha8Rng::seed_from_u64(2));
-    let mut one = |a: &mut Samples, b: &mut Samples, ra: &mut ChaCha8Rng, rb: &mut ChaCha8Rng| -> Result<()> {
+    let mut one = |a: &mut Samples,
+                   b: &mut Samples,
+                   ra: &mut ChaCha8Rng,
+                   rb: &mut ChaCha8Rng|
+     -> Result<()> {
         if parallel {
-            let (x, y) = rayon::join(|| strong.sample(&obs, n, 1.0, ra, a), || weak.sample(&obs, n, 1.0, rb, b));
+            let (x, y) = rayon::join(
+                || strong.sample(&obs, n, 1.0, ra, a),
+                || weak.sample(&obs, n, 1.0, rb, b),
+            );
             x.and(y)
         } else {
             strong.sample(&obs, n, 1.0, ra, a)?;
@@ -118,12 +143,30 @@ impl TrainStepBench {
             .num_threads(threads)
             .build()
             .map_err(|e| Error::arg("threads", e.to_string()))?;
-        Ok(TrainStepBench { cfg: cfg.clone(), model, prep, codes, table, stepper, pool, step: 0 })
+        Ok(TrainStepBench {
+            cfg: cfg.clone(),
+            model,
+            prep,
+            codes,
+            table,
+            stepper,
+            pool,
+            step: 0,
+        })
     }
 
     /// Runs one training step; returns its loss.
     pub fn step(&mut self) -> Result<f64> {
-        let TrainStepBench { cfg, model, prep, codes, table, stepper, pool, step } = self;
+        let TrainStepBench {
+            cfg,
+            model,
+            prep,
+            codes,
+            table,
+            stepper,
+            pool,
+            step,
+        } = self;
         let s = *step;
         *step += 1;
         let (sums, _, _) = pool.install(|| stepper.step(cfg, model, prep, codes, table, s))?;

@@ -47,7 +47,14 @@ pub struct TrainState {
 impl TrainState {
     /// Captures the state of `adam` after `step` steps of `phase`.
     pub fn from_adam(phase: u8, step: usize, adam: &Adam<f32>, data_fingerprint: u64) -> Self {
-        TrainState { phase, step, m: adam.m.clone(), v: adam.v.clone(), t: adam.t, data_fingerprint }
+        TrainState {
+            phase,
+            step,
+            m: adam.m.clone(),
+            v: adam.v.clone(),
+            t: adam.t,
+            data_fingerprint,
+        }
     }
 }
 
@@ -66,8 +73,12 @@ fn le_bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-fn phase_layout<'a>(model: &'a VqBet<f32>, phase: u8) -> &'a ParamLayout {
-    if phase == 1 { &model.vqvae.arch.layout } else { &model.prior.layout }
+fn phase_layout(model: &VqBet<f32>, phase: u8) -> &ParamLayout {
+    if phase == 1 {
+        &model.vqvae.arch.layout
+    } else {
+        &model.prior.layout
+    }
 }
 
 /// Every tensor of `model` (and `train`) as `(name, shape, data)`, in a fixed order.
@@ -75,7 +86,11 @@ fn tensors(model: &VqBet<f32>, train: Option<&TrainState>) -> Vec<(String, Vec<u
     let mut out = Vec::new();
     let mut push_layout = |layout: &ParamLayout, flat: &[f32], prefix: &str| {
         for s in layout.specs() {
-            out.push((format!("{prefix}{}", s.name), s.shape.clone(), ParamLayout::export(s, flat)));
+            out.push((
+                format!("{prefix}{}", s.name),
+                s.shape.clone(),
+                ParamLayout::export(s, flat),
+            ));
         }
     };
     push_layout(&model.vqvae.arch.layout, &model.vqvae.params, "");
@@ -88,12 +103,32 @@ fn tensors(model: &VqBet<f32>, train: Option<&TrainState>) -> Vec<(String, Vec<u
     let r = &model.vqvae.rvq;
     let (c, d) = (r.codes, r.dim);
     for g in 0..r.layers {
-        out.push((format!("vqvae.rvq.{g}.embed"), vec![c, d], r.embed[g * c * d..(g + 1) * c * d].to_vec()));
-        out.push((format!("vqvae.rvq.{g}.cluster_size"), vec![c], r.cluster_size[g * c..(g + 1) * c].to_vec()));
-        out.push((format!("vqvae.rvq.{g}.embed_avg"), vec![c, d], r.embed_avg[g * c * d..(g + 1) * c * d].to_vec()));
+        out.push((
+            format!("vqvae.rvq.{g}.embed"),
+            vec![c, d],
+            r.embed[g * c * d..(g + 1) * c * d].to_vec(),
+        ));
+        out.push((
+            format!("vqvae.rvq.{g}.cluster_size"),
+            vec![c],
+            r.cluster_size[g * c..(g + 1) * c].to_vec(),
+        ));
+        out.push((
+            format!("vqvae.rvq.{g}.embed_avg"),
+            vec![c, d],
+            r.embed_avg[g * c * d..(g + 1) * c * d].to_vec(),
+        ));
     }
-    out.push(("stats.obs_min".into(), vec![OBS_DIM], model.stats.min.to_vec()));
-    out.push(("stats.obs_max".into(), vec![OBS_DIM], model.stats.max.to_vec()));
+    out.push((
+        "stats.obs_min".into(),
+        vec![OBS_DIM],
+        model.stats.min.to_vec(),
+    ));
+    out.push((
+        "stats.obs_max".into(),
+        vec![OBS_DIM],
+        model.stats.max.to_vec(),
+    ));
     out
 }
 
@@ -102,19 +137,35 @@ fn tensors(model: &VqBet<f32>, train: Option<&TrainState>) -> Vec<(String, Vec<u
 /// The header is written here rather than by `safetensors::serialize`, whose metadata map has a random
 /// iteration order: with sorted keys the same model always gives the same bytes (a determinism test
 /// compares checkpoint files of runs with 1 and 2 threads).
-pub fn to_bytes(model: &VqBet<f32>, train: Option<&TrainState>, extra: &[(&str, String)]) -> Vec<u8> {
+pub fn to_bytes(
+    model: &VqBet<f32>,
+    train: Option<&TrainState>,
+    extra: &[(&str, String)],
+) -> Vec<u8> {
     let mut ts = tensors(model, train);
     ts.sort_by(|a, b| a.0.cmp(&b.0));
     let mut meta = BTreeMap::new();
     meta.insert("format".to_string(), FORMAT.to_string());
-    meta.insert("config".to_string(), serde_json::to_string(model.cfg.params()).expect("config serialises"));
-    meta.insert("producer".to_string(), format!("vqbet {}", env!("CARGO_PKG_VERSION")));
-    meta.insert("kind".to_string(), if train.is_some() { "train" } else { "model" }.to_string());
+    meta.insert(
+        "config".to_string(),
+        serde_json::to_string(model.cfg.params()).expect("config serialises"),
+    );
+    meta.insert(
+        "producer".to_string(),
+        format!("vqbet {}", env!("CARGO_PKG_VERSION")),
+    );
+    meta.insert(
+        "kind".to_string(),
+        if train.is_some() { "train" } else { "model" }.to_string(),
+    );
     if let Some(t) = train {
         meta.insert("phase".into(), t.phase.to_string());
         meta.insert("step".into(), t.step.to_string());
         meta.insert("adam_t".into(), t.t.to_string());
-        meta.insert("data_fingerprint".into(), format!("{:016x}", t.data_fingerprint));
+        meta.insert(
+            "data_fingerprint".into(),
+            format!("{:016x}", t.data_fingerprint),
+        );
     }
     for (k, v) in extra {
         meta.insert(k.to_string(), v.clone());
@@ -132,7 +183,11 @@ pub fn to_bytes(model: &VqBet<f32>, train: Option<&TrainState>, extra: &[(&str, 
     for (name, shape, data) in &ts {
         let shape: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
         let end = offset + 4 * data.len();
-        header.push_str(&format!(",{}:{{\"dtype\":\"F32\",\"shape\":[{}],\"data_offsets\":[{offset},{end}]}}", js(name), shape.join(",")));
+        header.push_str(&format!(
+            ",{}:{{\"dtype\":\"F32\",\"shape\":[{}],\"data_offsets\":[{offset},{end}]}}",
+            js(name),
+            shape.join(",")
+        ));
         offset = end;
     }
     header.push('}');
@@ -160,7 +215,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Saves a checkpoint atomically.
-pub fn save(path: &Path, model: &VqBet<f32>, train: Option<&TrainState>, extra: &[(&str, String)]) -> Result<()> {
+pub fn save(
+    path: &Path,
+    model: &VqBet<f32>,
+    train: Option<&TrainState>,
+    extra: &[(&str, String)],
+) -> Result<()> {
     write_atomic(path, &to_bytes(model, train, extra))
 }
 
@@ -173,56 +233,110 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
 /// Parses checkpoint bytes; `path` is only used in error messages.
 pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
     let err = |m: String| Error::ckpt(path, m);
-    let st = SafeTensors::deserialize(bytes).map_err(|e| err(format!("not a valid safetensors file (corrupt or truncated?): {e}")))?;
-    let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| err(format!("unreadable header: {e}")))?;
+    let st = SafeTensors::deserialize(bytes).map_err(|e| {
+        err(format!(
+            "not a valid safetensors file (corrupt or truncated?): {e}"
+        ))
+    })?;
+    let (_, header) =
+        SafeTensors::read_metadata(bytes).map_err(|e| err(format!("unreadable header: {e}")))?;
     let metadata = header.metadata().clone().unwrap_or_default();
     match metadata.get("format") {
         Some(f) if f == FORMAT => {}
-        Some(f) => return Err(err(format!("unsupported format `{f}` (expected `{FORMAT}`)"))),
+        Some(f) => {
+            return Err(err(format!(
+                "unsupported format `{f}` (expected `{FORMAT}`)"
+            )));
+        }
         None => return Err(err("no `format` metadata: not a vqbet checkpoint".into())),
     }
-    let cfg_json = metadata.get("config").ok_or_else(|| err("no `config` metadata".into()))?;
-    let params: Params = serde_json::from_str(cfg_json).map_err(|e| err(format!("config metadata does not parse: {e}")))?;
-    let cfg = params.check().map_err(|e| err(format!("config metadata is invalid: {e}")))?;
-    let stats0 = ObsStats { min: [0.0; OBS_DIM], max: [1.0; OBS_DIM] };
+    let cfg_json = metadata
+        .get("config")
+        .ok_or_else(|| err("no `config` metadata".into()))?;
+    let params: Params = serde_json::from_str(cfg_json)
+        .map_err(|e| err(format!("config metadata does not parse: {e}")))?;
+    let cfg = params
+        .check()
+        .map_err(|e| err(format!("config metadata is invalid: {e}")))?;
+    let stats0 = ObsStats {
+        min: [0.0; OBS_DIM],
+        max: [1.0; OBS_DIM],
+    };
     let mut model = VqBet::<f32>::random(&cfg, stats0, 0);
     let train = match metadata.get("kind").map(String::as_str) {
         Some("model") => None,
         Some("train") => {
-            let get = |k: &str| -> Result<&String> { metadata.get(k).ok_or_else(|| err(format!("training checkpoint without `{k}` metadata"))) };
-            let phase: u8 = get("phase")?.parse().map_err(|_| err("bad `phase` metadata".into()))?;
+            let get = |k: &str| -> Result<&String> {
+                metadata
+                    .get(k)
+                    .ok_or_else(|| err(format!("training checkpoint without `{k}` metadata")))
+            };
+            let phase: u8 = get("phase")?
+                .parse()
+                .map_err(|_| err("bad `phase` metadata".into()))?;
             if phase != 1 && phase != 2 {
                 return Err(err(format!("`phase` metadata is {phase}, expected 1 or 2")));
             }
             let n = phase_layout(&model, phase).len();
             Some(TrainState {
                 phase,
-                step: get("step")?.parse().map_err(|_| err("bad `step` metadata".into()))?,
-                t: get("adam_t")?.parse().map_err(|_| err("bad `adam_t` metadata".into()))?,
-                data_fingerprint: u64::from_str_radix(get("data_fingerprint")?, 16).map_err(|_| err("bad `data_fingerprint` metadata".into()))?,
+                step: get("step")?
+                    .parse()
+                    .map_err(|_| err("bad `step` metadata".into()))?,
+                t: get("adam_t")?
+                    .parse()
+                    .map_err(|_| err("bad `adam_t` metadata".into()))?,
+                data_fingerprint: u64::from_str_radix(get("data_fingerprint")?, 16)
+                    .map_err(|_| err("bad `data_fingerprint` metadata".into()))?,
                 m: vec![0.0; n],
                 v: vec![0.0; n],
             })
         }
-        other => return Err(err(format!("`kind` metadata is {other:?}, expected \"model\" or \"train\""))),
+        other => {
+            return Err(err(format!(
+                "`kind` metadata is {other:?}, expected \"model\" or \"train\""
+            )));
+        }
     };
     // Every expected tensor, with its destination.
     let expected = tensors(&model, train.as_ref());
-    let names: std::collections::HashSet<&str> = expected.iter().map(|(n, _, _)| n.as_str()).collect();
-    let mut unexpected: Vec<String> = st.names().into_iter().filter(|n| !names.contains(n)).map(String::from).collect();
+    let names: std::collections::HashSet<&str> =
+        expected.iter().map(|(n, _, _)| n.as_str()).collect();
+    let mut unexpected: Vec<String> = st
+        .names()
+        .into_iter()
+        .filter(|n| !names.contains(n))
+        .map(String::from)
+        .collect();
     if !unexpected.is_empty() {
         unexpected.sort();
-        return Err(err(format!("unexpected tensors for this config: {}", unexpected.join(", "))));
+        return Err(err(format!(
+            "unexpected tensors for this config: {}",
+            unexpected.join(", ")
+        )));
     }
     let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>> {
-        let t = st.tensor(name).map_err(|_| err(format!("missing tensor `{name}`")))?;
+        let t = st
+            .tensor(name)
+            .map_err(|_| err(format!("missing tensor `{name}`")))?;
         if t.dtype() != Dtype::F32 {
-            return Err(err(format!("tensor `{name}` has dtype {:?}, expected F32", t.dtype())));
+            return Err(err(format!(
+                "tensor `{name}` has dtype {:?}, expected F32",
+                t.dtype()
+            )));
         }
         if t.shape() != shape {
-            return Err(err(format!("tensor `{name}` has shape {:?}, the config implies {:?}", t.shape(), shape)));
+            return Err(err(format!(
+                "tensor `{name}` has shape {:?}, the config implies {:?}",
+                t.shape(),
+                shape
+            )));
         }
-        let v: Vec<f32> = t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let v: Vec<f32> = t
+            .data()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
         if v.iter().any(|x| !x.is_finite()) {
             return Err(err(format!("tensor `{name}` contains non-finite values")));
         }
@@ -242,20 +356,31 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
     fill(&prior_layout, &mut model.prior_params, "")?;
     let mut train = train;
     if let Some(t) = train.as_mut() {
-        let layout = if t.phase == 1 { &vq_layout } else { &prior_layout };
+        let layout = if t.phase == 1 {
+            &vq_layout
+        } else {
+            &prior_layout
+        };
         fill(layout, &mut t.m, "optim.m.")?;
         fill(layout, &mut t.v, "optim.v.")?;
     }
     let r = &mut model.vqvae.rvq;
     let (c, d) = (r.codes, r.dim);
     for g in 0..r.layers {
-        r.embed[g * c * d..(g + 1) * c * d].copy_from_slice(&read(&format!("vqvae.rvq.{g}.embed"), &[c, d])?);
-        r.cluster_size[g * c..(g + 1) * c].copy_from_slice(&read(&format!("vqvae.rvq.{g}.cluster_size"), &[c])?);
-        r.embed_avg[g * c * d..(g + 1) * c * d].copy_from_slice(&read(&format!("vqvae.rvq.{g}.embed_avg"), &[c, d])?);
+        r.embed[g * c * d..(g + 1) * c * d]
+            .copy_from_slice(&read(&format!("vqvae.rvq.{g}.embed"), &[c, d])?);
+        r.cluster_size[g * c..(g + 1) * c]
+            .copy_from_slice(&read(&format!("vqvae.rvq.{g}.cluster_size"), &[c])?);
+        r.embed_avg[g * c * d..(g + 1) * c * d]
+            .copy_from_slice(&read(&format!("vqvae.rvq.{g}.embed_avg"), &[c, d])?);
     }
     let min = read("stats.obs_min", &[OBS_DIM])?;
     let max = read("stats.obs_max", &[OBS_DIM])?;
     model.stats.min.copy_from_slice(&min);
     model.stats.max.copy_from_slice(&max);
-    Ok(Checkpoint { model, train, metadata })
+    Ok(Checkpoint {
+        model,
+        train,
+        metadata,
+    })
 }

@@ -9,7 +9,7 @@
 //!   batch 256.
 //!
 //! Unknown or missing TOML keys are errors that name the key; [`Params::check`] rejects out-of-range or
-//! inconsistent values with [`Error::Config`](crate::Error::Config) naming the dotted field.
+//! inconsistent values with [`Error::Config`] naming the dotted field.
 //!
 //! ```
 //! let cfg = vqbet::Params::cpu().check().unwrap();
@@ -223,7 +223,12 @@ impl Params {
     pub fn official() -> Params {
         Params {
             seed: 0,
-            data: DataParams { obs_window: 5, chunk_len: 5, val_fraction: 0.1, act_scale: 500.0 },
+            data: DataParams {
+                obs_window: 5,
+                chunk_len: 5,
+                val_fraction: 0.1,
+                act_scale: 500.0,
+            },
             vqvae: VqVaeParams {
                 latent_dim: 512,
                 encoder_hidden: vec![128, 128],
@@ -245,8 +250,17 @@ impl Params {
                 shard_size: 256,
                 checkpoint_every: 1000,
             },
-            gpt: GptParams { n_layer: 6, n_head: 6, n_embd: 120, block_size: 30, output_dim: 256, dropout: 0.0 },
-            heads: HeadParams { hidden: vec![1024, 1024] },
+            gpt: GptParams {
+                n_layer: 6,
+                n_head: 6,
+                n_embd: 120,
+                block_size: 30,
+                output_dim: 256,
+                dropout: 0.0,
+            },
+            heads: HeadParams {
+                hidden: vec![1024, 1024],
+            },
             loss: LossParams {
                 primary_weight: 5.0,
                 secondary_weight: 0.5,
@@ -281,7 +295,14 @@ impl Params {
         let mut p = Params::official();
         p.phase1.steps = 3000;
         p.phase1.checkpoint_every = 1000;
-        p.gpt = GptParams { n_layer: 4, n_head: 4, n_embd: 128, block_size: 5, output_dim: 256, dropout: 0.0 };
+        p.gpt = GptParams {
+            n_layer: 4,
+            n_head: 4,
+            n_embd: 128,
+            block_size: 5,
+            output_dim: 256,
+            dropout: 0.0,
+        };
         p.heads.hidden = vec![256, 256];
         p.phase2 = Phase2Params {
             steps: 16_000,
@@ -311,8 +332,21 @@ impl Params {
         p.vqvae.encoder_hidden = vec![32, 32];
         p.vqvae.decoder_hidden = vec![32, 32];
         p.vqvae.codes = 8;
-        p.phase1 = Phase1Params { steps: 300, batch_size: 128, shard_size: 32, checkpoint_every: 100, ..p.phase1 };
-        p.gpt = GptParams { n_layer: 2, n_head: 2, n_embd: 32, block_size: 5, output_dim: 32, dropout: 0.0 };
+        p.phase1 = Phase1Params {
+            steps: 300,
+            batch_size: 128,
+            shard_size: 32,
+            checkpoint_every: 100,
+            ..p.phase1
+        };
+        p.gpt = GptParams {
+            n_layer: 2,
+            n_head: 2,
+            n_embd: 32,
+            block_size: 5,
+            output_dim: 32,
+            dropout: 0.0,
+        };
         p.heads.hidden = vec![64];
         p.phase2 = Phase2Params {
             steps: 400,
@@ -334,13 +368,19 @@ impl Params {
             "official" => Ok(Params::official()),
             "cpu" => Ok(Params::cpu()),
             "tiny" => Ok(Params::tiny()),
-            other => Err(Error::arg("preset", format!("unknown preset `{other}` (expected official, cpu or tiny)"))),
+            other => Err(Error::arg(
+                "preset",
+                format!("unknown preset `{other}` (expected official, cpu or tiny)"),
+            )),
         }
     }
 
     /// Parses TOML text; `origin` names the source in error messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Params> {
-        toml::from_str(text).map_err(|e| Error::ConfigParse { origin: origin.to_string(), message: e.to_string() })
+        toml::from_str(text).map_err(|e| Error::ConfigParse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })
     }
 
     /// Reads and parses a TOML file.
@@ -391,6 +431,7 @@ impl ValidConfig {
     }
     /// Phase-2 step at which the weak checkpoint is written (at least 1).
     pub fn weak_step(&self) -> usize {
-        ((self.phase2.steps as f64 * self.phase2.weak_fraction).round() as usize).clamp(1, self.phase2.steps)
+        ((self.phase2.steps as f64 * self.phase2.weak_fraction).round() as usize)
+            .clamp(1, self.phase2.steps)
     }
 }

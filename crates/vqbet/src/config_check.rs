@@ -5,7 +5,11 @@ use crate::error::{Error, Result};
 use crate::layers::attention::MAX_TOKENS;
 
 fn positive(field: &str, v: usize) -> Result<()> {
-    if v == 0 { Err(Error::config(field, "must be > 0")) } else { Ok(()) }
+    if v == 0 {
+        Err(Error::config(field, "must be > 0"))
+    } else {
+        Ok(())
+    }
 }
 
 fn finite_in(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> Result<()> {
@@ -15,24 +19,54 @@ fn finite_in(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool
     if ok {
         Ok(())
     } else {
-        let (l, r) = (if lo_open { "(" } else { "[" }, if hi_open { ")" } else { "]" });
-        Err(Error::config(field, format!("must be in {l}{lo}, {hi}{r}, got {v}")))
+        let (l, r) = (
+            if lo_open { "(" } else { "[" },
+            if hi_open { ")" } else { "]" },
+        );
+        Err(Error::config(
+            field,
+            format!("must be in {l}{lo}, {hi}{r}, got {v}"),
+        ))
     }
 }
 
 fn widths(field: &str, v: &[usize]) -> Result<()> {
     if let Some(i) = v.iter().position(|&w| w == 0) {
-        return Err(Error::config(format!("{field}[{i}]"), "layer widths must be > 0"));
+        return Err(Error::config(
+            format!("{field}[{i}]"),
+            "layer widths must be > 0",
+        ));
     }
     Ok(())
 }
 
 fn optimiser(prefix: &str, lr: f64, betas: [f64; 2], eps: f64, wd: f64) -> Result<()> {
     finite_in(&format!("{prefix}.lr"), lr, 0.0, 1.0, true, false)?;
-    finite_in(&format!("{prefix}.betas[0]"), betas[0], 0.0, 1.0, false, true)?;
-    finite_in(&format!("{prefix}.betas[1]"), betas[1], 0.0, 1.0, false, true)?;
+    finite_in(
+        &format!("{prefix}.betas[0]"),
+        betas[0],
+        0.0,
+        1.0,
+        false,
+        true,
+    )?;
+    finite_in(
+        &format!("{prefix}.betas[1]"),
+        betas[1],
+        0.0,
+        1.0,
+        false,
+        true,
+    )?;
     finite_in(&format!("{prefix}.eps"), eps, 0.0, 1.0, true, false)?;
-    finite_in(&format!("{prefix}.weight_decay"), wd, 0.0, 1.0, false, false)
+    finite_in(
+        &format!("{prefix}.weight_decay"),
+        wd,
+        0.0,
+        1.0,
+        false,
+        false,
+    )
 }
 
 /// Checks every field of `p`.
@@ -49,18 +83,31 @@ pub(crate) fn check(p: &Params) -> Result<()> {
     widths("vqvae.decoder_hidden", &v.decoder_hidden)?;
     positive("vqvae.layers", v.layers)?;
     if v.codes < 2 {
-        return Err(Error::config("vqvae.codes", format!("must be >= 2, got {}", v.codes)));
+        return Err(Error::config(
+            "vqvae.codes",
+            format!("must be >= 2, got {}", v.codes),
+        ));
     }
     let tuples = (v.codes as f64).powi(v.layers as i32);
     if tuples > 65536.0 {
         return Err(Error::config(
             "vqvae.layers",
-            format!("codes^layers = {}^{} exceeds 65536 (the decoded-chunk table would be too large)", v.codes, v.layers),
+            format!(
+                "codes^layers = {}^{} exceeds 65536 (the decoded-chunk table would be too large)",
+                v.codes, v.layers
+            ),
         ));
     }
     finite_in("vqvae.ema_decay", v.ema_decay, 0.0, 1.0, true, true)?;
     finite_in("vqvae.ema_eps", v.ema_eps, 0.0, 1.0, true, false)?;
-    finite_in("vqvae.commitment_weight", v.commitment_weight, 0.0, 1e6, false, false)?;
+    finite_in(
+        "vqvae.commitment_weight",
+        v.commitment_weight,
+        0.0,
+        1e6,
+        false,
+        false,
+    )?;
     finite_in("vqvae.recon_weight", v.recon_weight, 0.0, 1e6, false, false)?;
 
     let p1 = &p.phase1;
@@ -75,27 +122,61 @@ pub(crate) fn check(p: &Params) -> Result<()> {
     positive("gpt.n_head", g.n_head)?;
     positive("gpt.n_embd", g.n_embd)?;
     positive("gpt.output_dim", g.output_dim)?;
-    if g.n_embd % g.n_head != 0 {
+    if !g.n_embd.is_multiple_of(g.n_head) {
         return Err(Error::config(
             "gpt.n_head",
-            format!("gpt.n_embd ({}) must be divisible by gpt.n_head ({})", g.n_embd, g.n_head),
+            format!(
+                "gpt.n_embd ({}) must be divisible by gpt.n_head ({})",
+                g.n_embd, g.n_head
+            ),
         ));
     }
     if g.block_size < d.obs_window || g.block_size > MAX_TOKENS {
         return Err(Error::config(
             "gpt.block_size",
-            format!("must be in [data.obs_window = {}, {MAX_TOKENS}], got {}", d.obs_window, g.block_size),
+            format!(
+                "must be in [data.obs_window = {}, {MAX_TOKENS}], got {}",
+                d.obs_window, g.block_size
+            ),
         ));
     }
     finite_in("gpt.dropout", g.dropout, 0.0, 1.0, false, true)?;
     widths("heads.hidden", &p.heads.hidden)?;
 
     let l = &p.loss;
-    finite_in("loss.primary_weight", l.primary_weight, 0.0, 1e6, false, false)?;
-    finite_in("loss.secondary_weight", l.secondary_weight, 0.0, 1e6, false, false)?;
-    finite_in("loss.offset_weight", l.offset_weight, 0.0, 1e6, false, false)?;
+    finite_in(
+        "loss.primary_weight",
+        l.primary_weight,
+        0.0,
+        1e6,
+        false,
+        false,
+    )?;
+    finite_in(
+        "loss.secondary_weight",
+        l.secondary_weight,
+        0.0,
+        1e6,
+        false,
+        false,
+    )?;
+    finite_in(
+        "loss.offset_weight",
+        l.offset_weight,
+        0.0,
+        1e6,
+        false,
+        false,
+    )?;
     finite_in("loss.focal_gamma", l.focal_gamma, 0.0, 100.0, false, false)?;
-    finite_in("loss.sample_temperature", l.sample_temperature, 0.0, 1e3, true, false)?;
+    finite_in(
+        "loss.sample_temperature",
+        l.sample_temperature,
+        0.0,
+        1e3,
+        true,
+        false,
+    )?;
 
     let p2 = &p.phase2;
     positive("phase2.steps", p2.steps)?;
@@ -110,14 +191,34 @@ pub(crate) fn check(p: &Params) -> Result<()> {
     if p2.warmup_steps >= p2.steps {
         return Err(Error::config(
             "phase2.warmup_steps",
-            format!("must be < phase2.steps ({}), got {}", p2.steps, p2.warmup_steps),
+            format!(
+                "must be < phase2.steps ({}), got {}",
+                p2.steps, p2.warmup_steps
+            ),
         ));
     }
-    finite_in("phase2.min_lr_fraction", p2.min_lr_fraction, 0.0, 1.0, false, false)?;
+    finite_in(
+        "phase2.min_lr_fraction",
+        p2.min_lr_fraction,
+        0.0,
+        1.0,
+        false,
+        false,
+    )?;
     if p2.schedule == ScheduleKind::Constant && p2.min_lr_fraction != 1.0 {
-        return Err(Error::config("phase2.min_lr_fraction", "only used by the cosine schedule: set it to 1.0"));
+        return Err(Error::config(
+            "phase2.min_lr_fraction",
+            "only used by the cosine schedule: set it to 1.0",
+        ));
     }
-    finite_in("phase2.weak_fraction", p2.weak_fraction, 0.0, 1.0, true, true)?;
+    finite_in(
+        "phase2.weak_fraction",
+        p2.weak_fraction,
+        0.0,
+        1.0,
+        true,
+        true,
+    )?;
     Ok(())
 }
 

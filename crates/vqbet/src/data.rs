@@ -32,7 +32,11 @@ impl Demonstrations {
     /// Checks lengths, episode boundaries and finiteness.
     pub fn validate(&self) -> Result<()> {
         if self.obs.len() != self.actions.len() {
-            return Err(Error::Data(format!("{} observations but {} actions", self.obs.len(), self.actions.len())));
+            return Err(Error::Data(format!(
+                "{} observations but {} actions",
+                self.obs.len(),
+                self.actions.len()
+            )));
         }
         if self.episode_ends.is_empty() {
             return Err(Error::Data("no episodes (episode_ends is empty)".into()));
@@ -47,12 +51,23 @@ impl Demonstrations {
             prev = end;
         }
         if prev != self.obs.len() {
-            return Err(Error::Data(format!("last episode end {prev} differs from the number of steps {}", self.obs.len())));
+            return Err(Error::Data(format!(
+                "last episode end {prev} differs from the number of steps {}",
+                self.obs.len()
+            )));
         }
-        if let Some(i) = self.obs.iter().position(|o| o.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = self
+            .obs
+            .iter()
+            .position(|o| o.iter().any(|v| !v.is_finite()))
+        {
             return Err(Error::Data(format!("observation {i} is not finite")));
         }
-        if let Some(i) = self.actions.iter().position(|a| a.iter().any(|v| !v.is_finite())) {
+        if let Some(i) = self
+            .actions
+            .iter()
+            .position(|a| a.iter().any(|v| !v.is_finite()))
+        {
             return Err(Error::Data(format!("action {i} is not finite")));
         }
         Ok(())
@@ -123,7 +138,11 @@ impl ObsStats {
         for k in 0..OBS_DIM {
             let half = 0.5 * (self.max[k] - self.min[k]);
             let mid = 0.5 * (self.max[k] + self.min[k]);
-            out[k] = if half > 1e-6 { (x[k] - mid) / half } else { 0.0 };
+            out[k] = if half > 1e-6 {
+                (x[k] - mid) / half
+            } else {
+                0.0
+            };
         }
     }
 }
@@ -234,7 +253,10 @@ impl Prepared {
         }
         let split = split_episodes(demos.n_episodes(), cfg.data.val_fraction, cfg.seed);
         let windows = |eps: &[usize]| {
-            let mut win = Windows { obs_window: w, ..Default::default() };
+            let mut win = Windows {
+                obs_window: w,
+                ..Default::default()
+            };
             for &e in eps {
                 let r = demos.episode(e);
                 for t in r.clone() {
@@ -249,7 +271,16 @@ impl Prepared {
         };
         let train = windows(&split.train);
         let val = windows(&split.val);
-        Ok(Prepared { stats, obs_norm, chunks, chunk_dim: cd, split, train, val, fingerprint: demos.fingerprint() })
+        Ok(Prepared {
+            stats,
+            obs_norm,
+            chunks,
+            chunk_dim: cd,
+            split,
+            train,
+            val,
+            fingerprint: demos.fingerprint(),
+        })
     }
 }
 
@@ -267,14 +298,23 @@ impl EpochSampler {
     /// A sampler over `n > 0` items.
     pub fn new(n: usize, seed: u64, purpose: Purpose) -> Self {
         assert!(n > 0);
-        EpochSampler { n, seed, purpose, epoch: None, perm: Vec::new() }
+        EpochSampler {
+            n,
+            seed,
+            purpose,
+            epoch: None,
+            perm: Vec::new(),
+        }
     }
 
     fn load(&mut self, epoch: u64) {
         if self.epoch != Some(epoch) {
             self.perm.clear();
             self.perm.extend(0..self.n as u32);
-            shuffle(&mut self.perm, &mut stream(self.seed, self.purpose, epoch, 0));
+            shuffle(
+                &mut self.perm,
+                &mut stream(self.seed, self.purpose, epoch, 0),
+            );
             self.epoch = Some(epoch);
         }
     }
@@ -334,13 +374,23 @@ mod tests {
     fn bad_demonstrations_are_rejected_with_a_reason() {
         let mut d = demos();
         d.episode_ends = vec![3, 3, 5];
-        assert!(d.validate().unwrap_err().to_string().contains("episode_ends[1]"));
+        assert!(
+            d.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("episode_ends[1]")
+        );
         let mut d = demos();
         d.actions.pop();
         assert!(d.validate().unwrap_err().to_string().contains("actions"));
         let mut d = demos();
         d.obs[2][4] = f32::NAN;
-        assert!(d.validate().unwrap_err().to_string().contains("observation 2"));
+        assert!(
+            d.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("observation 2")
+        );
         let mut d = demos();
         d.episode_ends = vec![3, 4];
         assert!(d.validate().is_err());

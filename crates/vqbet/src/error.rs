@@ -79,15 +79,32 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     pub(crate) fn config(field: impl Into<String>, message: impl Into<String>) -> Error {
-        Error::Config { field: field.into(), message: message.into() }
+        Error::Config {
+            field: field.into(),
+            message: message.into(),
+        }
     }
     pub(crate) fn ckpt(path: &std::path::Path, message: impl Into<String>) -> Error {
-        Error::Checkpoint { path: path.to_path_buf(), message: message.into() }
+        Error::Checkpoint {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
     }
-    pub(crate) fn io(action: &'static str, path: &std::path::Path, source: std::io::Error) -> Error {
-        Error::Io { action, path: path.to_path_buf(), source }
+    pub(crate) fn io(
+        action: &'static str,
+        path: &std::path::Path,
+        source: std::io::Error,
+    ) -> Error {
+        Error::Io {
+            action,
+            path: path.to_path_buf(),
+            source,
+        }
     }
     pub(crate) fn arg(name: &'static str, message: impl Into<String>) -> Error {
-        Error::Argument { name, message: message.into() }
+        Error::Argument {
+            name,
+            message: message.into(),
+        }
     }
 }

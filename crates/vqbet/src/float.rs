@@ -12,7 +12,16 @@ use std::fmt::{Debug, Display};
 
 /// Scalar type of the model (`f32` or `f64`).
 pub trait Float:
-    RealField + Copy + Send + Sync + Default + Debug + Display + 'static + std::iter::Sum + std::ops::Neg<Output = Self>
+    RealField
+    + Copy
+    + Send
+    + Sync
+    + Default
+    + Debug
+    + Display
+    + 'static
+    + std::iter::Sum
+    + std::ops::Neg<Output = Self>
 {
     /// Zero.
     const ZERO: Self;
@@ -55,7 +64,11 @@ pub trait Float:
     /// 1.2e-38) and the buffers hold values of order 1e-3..1e3.
     #[inline(always)]
     fn flush_tiny(self) -> Self {
-        if self.abs() < Self::TINY { Self::ZERO } else { self }
+        if self.abs() < Self::TINY {
+            Self::ZERO
+        } else {
+            self
+        }
     }
     /// `x` as `Self`.
     #[inline(always)]
@@ -199,7 +212,8 @@ pub fn exp_f32(x: f32) -> f32 {
         + r * (1.0
             + r * (0.5
                 + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+                    + r * (1.0 / 24.0
+                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
     let bits = ((n as i32 + 127) as u32) << 23;
     p * f32::from_bits(bits)
 }
@@ -249,6 +263,10 @@ mod tests {
         assert_eq!(1e-31f32.flush_tiny(), 0.0);
         assert_eq!((-1e-35f32).flush_tiny(), 0.0);
         assert_eq!(1e-20f32.flush_tiny(), 1e-20);
-        assert_eq!(f32::from_bits(1).flush_tiny(), 0.0, "subnormals are flushed");
+        assert_eq!(
+            f32::from_bits(1).flush_tiny(),
+            0.0,
+            "subnormals are flushed"
+        );
     }
 }

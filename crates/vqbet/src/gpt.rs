@@ -111,7 +111,15 @@ impl Gpt {
             .collect();
         let ln_f = LayerNorm::new(layout, "gpt.ln_f", c);
         let lm_head = Linear::new(layout, "gpt.lm_head", c, p.output_dim, false);
-        Gpt { wte, wpe, blocks, ln_f, lm_head, n_embd: c, dropout: p.dropout }
+        Gpt {
+            wte,
+            wpe,
+            blocks,
+            ln_f,
+            lm_head,
+            n_embd: c,
+            dropout: p.dropout,
+        }
     }
 
     /// Output width.
@@ -130,7 +138,11 @@ impl Gpt {
             }
         };
         lin(&self.wte, p, 0.02, rng);
-        fill_normal(&mut p[self.wpe.w..self.wpe.w + self.wpe.block_size * self.wpe.dim], 0.02, rng);
+        fill_normal(
+            &mut p[self.wpe.w..self.wpe.w + self.wpe.block_size * self.wpe.dim],
+            0.02,
+            rng,
+        );
         for b in &self.blocks {
             b.ln_1.init(p);
             lin(&b.attn.c_attn, p, 0.02, rng);
@@ -191,7 +203,13 @@ impl Gpt {
 
     /// Forward on `x [seqs * t, OBS_DIM]` (normalised observations, sequence-major). The result is
     /// `c.out`. Dropout masks are drawn from `rng` when it is given and `dropout > 0`.
-    pub fn forward<T: Float, R: rand::Rng + ?Sized>(&self, p: &[T], x: &[T], c: &mut GptCache<T>, mut rng: Option<&mut R>) {
+    pub fn forward<T: Float, R: rand::Rng + ?Sized>(
+        &self,
+        p: &[T],
+        x: &[T],
+        c: &mut GptCache<T>,
+        mut rng: Option<&mut R>,
+    ) {
         let (seqs, t) = (c.seqs, c.t);
         let rows = seqs * t;
         let d = self.n_embd;
@@ -207,46 +225,104 @@ impl Gpt {
         }
         let tmp = &mut c.d_tmp[..rows * d];
         for (b, bc) in self.blocks.iter().zip(c.blocks.iter_mut()) {
-            b.ln_1.forward(p, h, &mut bc.ln1_out, &mut bc.ln1_xhat, &mut bc.ln1_rstd, rows);
+            b.ln_1.forward(
+                p,
+                h,
+                &mut bc.ln1_out,
+                &mut bc.ln1_xhat,
+                &mut bc.ln1_rstd,
+                rows,
+            );
             b.attn.c_attn.forward(p, &bc.ln1_out, &mut bc.qkv, rows);
             let mask = if drop {
-                draw_mask(&mut bc.att_mask, pdrop, rng.as_deref_mut().expect("checked"));
+                draw_mask(
+                    &mut bc.att_mask,
+                    pdrop,
+                    rng.as_deref_mut().expect("checked"),
+                );
                 Some(&bc.att_mask[..])
             } else {
                 None
             };
-            b.attn.core_forward(&bc.qkv, &mut bc.att_y, &mut bc.probs, mask, seqs, t);
+            b.attn
+                .core_forward(&bc.qkv, &mut bc.att_y, &mut bc.probs, mask, seqs, t);
             b.attn.c_proj.forward(p, &bc.att_y, tmp, rows);
             if drop {
-                draw_mask(&mut bc.proj_mask, pdrop, rng.as_deref_mut().expect("checked"));
+                draw_mask(
+                    &mut bc.proj_mask,
+                    pdrop,
+                    rng.as_deref_mut().expect("checked"),
+                );
                 apply_mask(tmp, &bc.proj_mask);
             }
             add_into(h, tmp);
-            b.ln_2.forward(p, h, &mut bc.ln2_out, &mut bc.ln2_xhat, &mut bc.ln2_rstd, rows);
+            b.ln_2.forward(
+                p,
+                h,
+                &mut bc.ln2_out,
+                &mut bc.ln2_xhat,
+                &mut bc.ln2_rstd,
+                rows,
+            );
             b.c_fc.forward(p, &bc.ln2_out, &mut bc.fc_pre, rows);
             gelu_forward(&bc.fc_pre, &mut bc.fc_act);
             b.c_proj.forward(p, &bc.fc_act, tmp, rows);
             if drop {
-                draw_mask(&mut bc.mlp_mask, pdrop, rng.as_deref_mut().expect("checked"));
+                draw_mask(
+                    &mut bc.mlp_mask,
+                    pdrop,
+                    rng.as_deref_mut().expect("checked"),
+                );
                 apply_mask(tmp, &bc.mlp_mask);
             }
             add_into(h, tmp);
         }
-        self.ln_f.forward(p, h, &mut c.lnf_out, &mut c.lnf_xhat, &mut c.lnf_rstd, rows);
-        self.lm_head.forward(p, &c.lnf_out, &mut c.out[..rows * self.output_dim()], rows);
+        self.ln_f
+            .forward(p, h, &mut c.lnf_out, &mut c.lnf_xhat, &mut c.lnf_rstd, rows);
+        self.lm_head
+            .forward(p, &c.lnf_out, &mut c.out[..rows * self.output_dim()], rows);
     }
 
     /// Backward from `d_out [seqs * t, output_dim]`, after a [`forward`](Self::forward) with the same
     /// cache. `dropout_used` must say whether that forward drew dropout masks.
-    pub fn backward<T: Float>(&self, p: &[T], g: &mut [T], x: &[T], d_out: &[T], c: &mut GptCache<T>, dropout_used: bool) {
+    pub fn backward<T: Float>(
+        &self,
+        p: &[T],
+        g: &mut [T],
+        x: &[T],
+        d_out: &[T],
+        c: &mut GptCache<T>,
+        dropout_used: bool,
+    ) {
         let (seqs, t) = (c.seqs, c.t);
         let rows = seqs * t;
         let d = self.n_embd;
         let drop = dropout_used && self.dropout > 0.0;
-        let GptCache { blocks, lnf_out, lnf_xhat, lnf_rstd, dh, d_tmp, d_ln, d_att, d_big, d_ln_big, emb_mask, .. } = c;
+        let GptCache {
+            blocks,
+            lnf_out,
+            lnf_xhat,
+            lnf_rstd,
+            dh,
+            d_tmp,
+            d_ln,
+            d_att,
+            d_big,
+            d_ln_big,
+            emb_mask,
+            ..
+        } = c;
         let dh = &mut dh[..rows * d];
-        self.lm_head.backward(p, g, lnf_out, &d_out[..rows * self.output_dim()], Some((&mut d_ln[..], Accum::Replace)), rows);
-        self.ln_f.backward(p, g, d_ln, lnf_xhat, lnf_rstd, dh, Accum::Replace, rows);
+        self.lm_head.backward(
+            p,
+            g,
+            lnf_out,
+            &d_out[..rows * self.output_dim()],
+            Some((&mut d_ln[..], Accum::Replace)),
+            rows,
+        );
+        self.ln_f
+            .backward(p, g, d_ln, lnf_xhat, lnf_rstd, dh, Accum::Replace, rows);
         for (b, bc) in self.blocks.iter().zip(blocks.iter_mut()).rev() {
             // MLP branch: h_out = h_mid + drop(c_proj(gelu(c_fc(ln_2(h_mid))))).
             let dy: &[T] = if drop {
@@ -256,10 +332,25 @@ impl Gpt {
             } else {
                 &dh[..]
             };
-            b.c_proj.backward(p, g, &bc.fc_act, dy, Some((&mut d_big[..], Accum::Replace)), rows);
+            b.c_proj.backward(
+                p,
+                g,
+                &bc.fc_act,
+                dy,
+                Some((&mut d_big[..], Accum::Replace)),
+                rows,
+            );
             gelu_backward(&bc.fc_pre, d_big);
-            b.c_fc.backward(p, g, &bc.ln2_out, d_big, Some((&mut d_ln[..], Accum::Replace)), rows);
-            b.ln_2.backward(p, g, d_ln, &bc.ln2_xhat, &bc.ln2_rstd, dh, Accum::Add, rows);
+            b.c_fc.backward(
+                p,
+                g,
+                &bc.ln2_out,
+                d_big,
+                Some((&mut d_ln[..], Accum::Replace)),
+                rows,
+            );
+            b.ln_2
+                .backward(p, g, d_ln, &bc.ln2_xhat, &bc.ln2_rstd, dh, Accum::Add, rows);
             // Attention branch: h_mid = h_in + drop(c_proj(attn(c_attn(ln_1(h_in))))).
             let dy: &[T] = if drop {
                 d_tmp.copy_from_slice(dh);
@@ -268,18 +359,35 @@ impl Gpt {
             } else {
                 &dh[..]
             };
-            b.attn.c_proj.backward(p, g, &bc.att_y, dy, Some((&mut d_att[..], Accum::Replace)), rows);
+            b.attn.c_proj.backward(
+                p,
+                g,
+                &bc.att_y,
+                dy,
+                Some((&mut d_att[..], Accum::Replace)),
+                rows,
+            );
             let dqkv = &mut d_ln_big[..rows * 3 * d];
             let mask = if drop { Some(&bc.att_mask[..]) } else { None };
-            b.attn.core_backward(&bc.qkv, &bc.probs, mask, d_att, dqkv, seqs, t);
-            b.attn.c_attn.backward(p, g, &bc.ln1_out, dqkv, Some((&mut d_ln[..], Accum::Replace)), rows);
-            b.ln_1.backward(p, g, d_ln, &bc.ln1_xhat, &bc.ln1_rstd, dh, Accum::Add, rows);
+            b.attn
+                .core_backward(&bc.qkv, &bc.probs, mask, d_att, dqkv, seqs, t);
+            b.attn.c_attn.backward(
+                p,
+                g,
+                &bc.ln1_out,
+                dqkv,
+                Some((&mut d_ln[..], Accum::Replace)),
+                rows,
+            );
+            b.ln_1
+                .backward(p, g, d_ln, &bc.ln1_xhat, &bc.ln1_rstd, dh, Accum::Add, rows);
         }
         if drop {
             apply_mask(dh, emb_mask);
         }
         self.wpe.backward(g, dh, seqs, t);
-        self.wte.backward(p, g, &x[..rows * OBS_DIM], dh, None, rows);
+        self.wte
+            .backward(p, g, &x[..rows * OBS_DIM], dh, None, rows);
     }
 }
 

@@ -26,10 +26,29 @@ pub struct Heads {
 
 impl Heads {
     /// Registers `bin_head.{i}` and `offset_head.{i}`.
-    pub fn new(layout: &mut ParamLayout, din: usize, hidden: &[usize], layers: usize, codes: usize, chunk_dim: usize) -> Heads {
+    pub fn new(
+        layout: &mut ParamLayout,
+        din: usize,
+        hidden: &[usize],
+        layers: usize,
+        codes: usize,
+        chunk_dim: usize,
+    ) -> Heads {
         let bin = Mlp::new(layout, "bin_head", din, hidden, layers * codes);
-        let offset = Mlp::new(layout, "offset_head", din, hidden, layers * codes * chunk_dim);
-        Heads { bin, offset, layers, codes, chunk_dim }
+        let offset = Mlp::new(
+            layout,
+            "offset_head",
+            din,
+            hidden,
+            layers * codes * chunk_dim,
+        );
+        Heads {
+            bin,
+            offset,
+            layers,
+            codes,
+            chunk_dim,
+        }
     }
 
     /// PyTorch's default `Linear` init: weights and biases `U(-1/sqrt(in), 1/sqrt(in))`.

@@ -26,7 +26,12 @@ pub fn fill_uniform<T: Float, R: rand::Rng + ?Sized>(x: &mut [T], bound: f64, rn
 
 /// Fills an internal `[din, dout]` weight with an orthogonal matrix (PyTorch `orthogonal_` semantics on
 /// the `[dout, din]` tensor: orthonormal rows if `dout <= din`, orthonormal columns otherwise).
-pub fn fill_orthogonal<T: Float, R: rand::Rng + ?Sized>(w: &mut [T], din: usize, dout: usize, rng: &mut R) {
+pub fn fill_orthogonal<T: Float, R: rand::Rng + ?Sized>(
+    w: &mut [T],
+    din: usize,
+    dout: usize,
+    rng: &mut R,
+) {
     assert_eq!(w.len(), din * dout);
     // Tall Gaussian matrix [big x small], columns orthonormalised by modified Gram-Schmidt (twice, for
     // stability). MGS yields a positive diagonal of R, which is the sign convention of `orthogonal_`.
@@ -43,7 +48,10 @@ pub fn fill_orthogonal<T: Float, R: rand::Rng + ?Sized>(w: &mut [T], din: usize,
                     q[i * small + j] -= dot * q[i * small + p];
                 }
             }
-            let norm = (0..big).map(|i| q[i * small + j].powi(2)).sum::<f64>().sqrt();
+            let norm = (0..big)
+                .map(|i| q[i * small + j].powi(2))
+                .sum::<f64>()
+                .sqrt();
             for i in 0..big {
                 q[i * small + j] /= norm;
             }
@@ -53,7 +61,11 @@ pub fn fill_orthogonal<T: Float, R: rand::Rng + ?Sized>(w: &mut [T], din: usize,
     // Internal storage is W_t^T = [din x dout].
     for i in 0..din {
         for o in 0..dout {
-            let wt = if dout >= din { q[o * small + i] } else { q[i * small + o] };
+            let wt = if dout >= din {
+                q[o * small + i]
+            } else {
+                q[i * small + o]
+            };
             w[i * dout + o] = T::from_f64(wt);
         }
     }

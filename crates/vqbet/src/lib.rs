@@ -52,7 +52,7 @@ pub mod tensor;
 pub mod train;
 pub mod vqvae;
 
-pub use config::{OffsetCodes, Params, ScheduleKind, ValidConfig, ACT_DIM, OBS_DIM};
+pub use config::{ACT_DIM, OBS_DIM, OffsetCodes, Params, ScheduleKind, ValidConfig};
 pub use data::Demonstrations;
 pub use error::{Error, Result};
 pub use float::Float;

@@ -1,12 +1,12 @@
 //! Phase-2 loss of VQ-BeT (§1.5): focal loss on the code logits of every residual layer plus an L1 loss
 //! on the reconstructed action chunk.
 //!
-//! For each token row: `loss = w_p focal(logits_0, code_0) + w_s sum_{g>0} focal(logits_g, code_g)
-//! + w_o mean_k |decode(c) + sum_g offset[g, c_g] - chunk|`, averaged over rows (focal) and over
+//! For each token row, `loss = w_p focal(logits_0, code_0) + w_s sum_{g>0} focal(logits_g, code_g) +
+//! w_o mean_k |decode(c) + sum_g offset[g, c_g] - chunk|`, averaged over rows (focal) and over
 //! rows x chunk elements (L1), exactly as `FocalLoss(gamma).mean()` and `nn.L1Loss()` of the reference.
-//! The codes `c` at which offsets are read are either sampled from `softmax(logits / T)` (official) or
-//! the ground-truth codes ([`OffsetCodes`]); the decoded part is a constant (the VQ-VAE is frozen), so
-//! the L1 term trains the offset head and, through it, the GPT.
+//! The codes `c` at which offsets are read are either sampled from `softmax(logits / T)` (official)
+//! or the ground-truth codes ([`OffsetCodes`]); the decoded part is a constant (the VQ-VAE is frozen),
+//! so the L1 term trains the offset head and, through it, the GPT.
 //!
 //! Focal loss (Lin et al.): `FL = -(1 - p_t)^gamma log p_t`; with `A = -(1-p_t)^gamma + gamma (1-p_t)^(gamma-1) p_t log p_t`,
 //! `dFL/dz_j = A (delta_tj - p_j)`.
@@ -54,7 +54,9 @@ impl LossSums {
 /// `out = softmax(z / temperature)`.
 pub fn softmax<T: Float>(z: &[T], temperature: T, out: &mut [T]) {
     let inv_t = T::ONE / temperature;
-    let mx = z.iter().fold(T::from_f64(f64::NEG_INFINITY), |m, &v| m.max(v));
+    let mx = z
+        .iter()
+        .fold(T::from_f64(f64::NEG_INFINITY), |m, &v| m.max(v));
     let mut sum = T::ZERO;
     for (o, &v) in out.iter_mut().zip(z) {
         *o = ((v - mx) * inv_t).exp();
@@ -84,7 +86,9 @@ pub fn sample_index<T: Float>(probs: &[T], u: f64) -> usize {
 
 /// Focal loss of one row; adds `scale * dFL/dz` to `dz` and returns `FL`.
 pub fn focal<T: Float>(z: &[T], target: usize, gamma: f64, scale: T, dz: &mut [T]) -> f64 {
-    let mx = z.iter().fold(T::from_f64(f64::NEG_INFINITY), |m, &v| m.max(v));
+    let mx = z
+        .iter()
+        .fold(T::from_f64(f64::NEG_INFINITY), |m, &v| m.max(v));
     let sum: T = z.iter().map(|&v| (v - mx).exp()).sum();
     let log_sum = sum.ln();
     let lpt = z[target] - mx - log_sum;
@@ -114,7 +118,9 @@ pub fn focal<T: Float>(z: &[T], target: usize, gamma: f64, scale: T, dz: &mut [T
 /// Index of a code tuple in the decoded-chunk table: `sum_g c_g codes^(G-1-g)`.
 #[inline]
 pub fn tuple_index(codes: &[u16], n_codes: usize) -> usize {
-    codes.iter().fold(0usize, |acc, &c| acc * n_codes + c as usize)
+    codes
+        .iter()
+        .fold(0usize, |acc, &c| acc * n_codes + c as usize)
 }
 
 /// Shapes and targets of one shard for [`bet_loss`].
@@ -157,7 +163,10 @@ pub fn bet_loss<T: Float, R: rand::Rng + ?Sized>(
     let nl = b.rows * g_n * c_n;
     d_logits[..nl].fill(T::ZERO);
     d_offsets[..nl * cd].fill(T::ZERO);
-    let mut sums = LossSums { rows: b.rows, ..Default::default() };
+    let mut sums = LossSums {
+        rows: b.rows,
+        ..Default::default()
+    };
     let l1_scale = T::from_f64(w.offset_weight) / (n * T::from_usize(cd));
     let temp = T::from_f64(w.sample_temperature);
     for r in 0..b.rows {
@@ -165,8 +174,18 @@ pub fn bet_loss<T: Float, R: rand::Rng + ?Sized>(
             let off = (r * g_n + g) * c_n;
             let z = &b.logits[off..off + c_n];
             let target = b.target_codes[r * g_n + g] as usize;
-            let weight = if g == 0 { w.primary_weight } else { w.secondary_weight };
-            let fl = focal(z, target, w.focal_gamma, T::from_f64(weight) / n, &mut d_logits[off..off + c_n]);
+            let weight = if g == 0 {
+                w.primary_weight
+            } else {
+                w.secondary_weight
+            };
+            let fl = focal(
+                z,
+                target,
+                w.focal_gamma,
+                T::from_f64(weight) / n,
+                &mut d_logits[off..off + c_n],
+            );
             if g == 0 {
                 sums.focal_primary += fl;
             } else {
@@ -244,7 +263,10 @@ mod tests {
         assert_eq!(sample_index(&p, 0.6999), 1);
         assert_eq!(sample_index(&p, 0.7001), 2);
         assert_eq!(sample_index(&p, 0.999_999_999_999), 2);
-        assert_eq!(sample_index(&[0.5f64, 0.5, 0.0], 0.999_999_999_999_999_9), 1);
+        assert_eq!(
+            sample_index(&[0.5f64, 0.5, 0.0], 0.999_999_999_999_999_9),
+            1
+        );
     }
 
     #[test]

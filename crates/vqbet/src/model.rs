@@ -75,7 +75,13 @@ impl<T: Float> VqBet<T> {
         let mut rng = stream(seed, Purpose::Init, 2, 0);
         prior.gpt.init(&mut prior_params, &mut rng);
         prior.heads.init(&mut prior_params, &mut rng);
-        VqBet { cfg: cfg.clone(), vqvae, prior, prior_params, stats }
+        VqBet {
+            cfg: cfg.clone(),
+            vqvae,
+            prior,
+            prior_params,
+            stats,
+        }
     }
 
     /// The same model in another float type.

@@ -45,9 +45,24 @@ const CHUNK: usize = 1 << 14;
 
 impl<T: Float> Adam<T> {
     /// Zero moments for `n` parameters.
-    pub fn new(decay_mask: Vec<bool>, betas: [f64; 2], eps: f64, weight_decay: f64, mode: WeightDecay) -> Self {
+    pub fn new(
+        decay_mask: Vec<bool>,
+        betas: [f64; 2],
+        eps: f64,
+        weight_decay: f64,
+        mode: WeightDecay,
+    ) -> Self {
         let n = decay_mask.len();
-        Adam { m: vec![T::ZERO; n], v: vec![T::ZERO; n], t: 0, decay_mask, betas, eps, weight_decay, mode }
+        Adam {
+            m: vec![T::ZERO; n],
+            v: vec![T::ZERO; n],
+            t: 0,
+            decay_mask,
+            betas,
+            eps,
+            weight_decay,
+            mode,
+        }
     }
 
     /// One update of `params` with `grads` at learning rate `lr`.
@@ -102,7 +117,9 @@ pub fn clip_grad_norm<T: Float>(grads: &mut [T], max_norm: f64) -> f64 {
     let norm = grad_norm(grads);
     if max_norm > 0.0 && norm > max_norm {
         let s = T::from_f64(max_norm / (norm + 1e-6));
-        grads.par_chunks_mut(CHUNK).for_each(|c| c.iter_mut().for_each(|g| *g *= s));
+        grads
+            .par_chunks_mut(CHUNK)
+            .for_each(|c| c.iter_mut().for_each(|g| *g *= s));
     }
     norm
 }
@@ -114,7 +131,13 @@ mod tests {
     #[test]
     fn first_adam_step_moves_by_lr_against_the_gradient_sign() {
         // With bias correction, step 1 is p -= lr * g / (|g| + eps) ~ lr * sign(g).
-        let mut opt = Adam::<f64>::new(vec![false; 3], [0.9, 0.999], 1e-8, 0.0, WeightDecay::Decoupled);
+        let mut opt = Adam::<f64>::new(
+            vec![false; 3],
+            [0.9, 0.999],
+            1e-8,
+            0.0,
+            WeightDecay::Decoupled,
+        );
         let mut p = vec![1.0, 2.0, 3.0];
         opt.step(&mut p, &[0.5, -2.0, 0.0], 0.1);
         assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] - 2.1).abs() < 1e-6 && p[2] == 3.0);
@@ -122,7 +145,13 @@ mod tests {
 
     #[test]
     fn decoupled_decay_shrinks_only_masked_parameters() {
-        let mut opt = Adam::<f64>::new(vec![true, false], [0.9, 0.999], 1e-8, 0.5, WeightDecay::Decoupled);
+        let mut opt = Adam::<f64>::new(
+            vec![true, false],
+            [0.9, 0.999],
+            1e-8,
+            0.5,
+            WeightDecay::Decoupled,
+        );
         let mut p = vec![1.0, 1.0];
         opt.step(&mut p, &[0.0, 0.0], 0.1);
         assert!((p[0] - 0.95).abs() < 1e-12 && p[1] == 1.0);
@@ -136,7 +165,10 @@ mod tests {
             let g = vec![2.0 * (p[0] - 1.0), 2.0 * (p[1] + 0.5)];
             opt.step(&mut p, &g, 0.01);
         }
-        assert!((p[0] - 1.0).abs() < 1e-2 && (p[1] + 0.5).abs() < 1e-2, "{p:?}");
+        assert!(
+            (p[0] - 1.0).abs() < 1e-2 && (p[1] + 0.5).abs() < 1e-2,
+            "{p:?}"
+        );
     }
 
     #[test]

@@ -40,11 +40,27 @@ impl ParamLayout {
     }
 
     /// Registers a tensor of checkpoint shape `shape`; returns its offset.
-    pub fn push(&mut self, name: impl Into<String>, shape: &[usize], decay: bool, transposed: bool) -> usize {
+    pub fn push(
+        &mut self,
+        name: impl Into<String>,
+        shape: &[usize],
+        decay: bool,
+        transposed: bool,
+    ) -> usize {
         let len: usize = shape.iter().product();
         let offset = self.len;
-        assert!(!transposed || shape.len() == 2, "only matrices can be transposed");
-        self.specs.push(TensorSpec { name: name.into(), shape: shape.to_vec(), offset, len, decay, transposed });
+        assert!(
+            !transposed || shape.len() == 2,
+            "only matrices can be transposed"
+        );
+        self.specs.push(TensorSpec {
+            name: name.into(),
+            shape: shape.to_vec(),
+            offset,
+            len,
+            decay,
+            transposed,
+        });
         self.len += len;
         offset
     }
@@ -66,7 +82,11 @@ impl ParamLayout {
 
     /// Number of scalars in tensors whose name starts with `prefix`.
     pub fn count_prefix(&self, prefix: &str) -> usize {
-        self.specs.iter().filter(|s| s.name.starts_with(prefix)).map(|s| s.len).sum()
+        self.specs
+            .iter()
+            .filter(|s| s.name.starts_with(prefix))
+            .map(|s| s.len)
+            .sum()
     }
 
     /// One flag per scalar: whether weight decay applies.
@@ -135,6 +155,9 @@ mod tests {
             ParamLayout::import(s, &d, &mut back);
         }
         assert_eq!(back, flat);
-        assert_eq!(l.decay_mask(), vec![true, true, true, true, true, true, false, false]);
+        assert_eq!(
+            l.decay_mask(),
+            vec![true, true, true, true, true, true, false, false]
+        );
     }
 }

@@ -34,6 +34,7 @@ pub struct Policy {
     x: Vec<f32>,
     last: Vec<f32>,
     probs: Vec<f32>,
+    parallel_heads: bool,
 }
 
 /// Sampled chunks of one [`Policy::sample`] call: `batch x n` samples.
@@ -92,8 +93,17 @@ impl Policy {
             x: Vec::new(),
             last: Vec::new(),
             probs: Vec::new(),
+            parallel_heads: false,
             model,
         }
+    }
+
+    /// Evaluates the two heads concurrently (`rayon::join` on the current pool) instead of one after the
+    /// other. At batch 1 a decision is bound by streaming the head weights from memory, so two threads
+    /// reading one head each cut its latency; results are identical either way. Off by default (rollouts
+    /// usually parallelise over environments instead).
+    pub fn set_parallel_heads(&mut self, on: bool) {
+        self.parallel_heads = on;
     }
 
     /// Loads a checkpoint (see [`checkpoint::load`]).
@@ -137,20 +147,40 @@ impl Policy {
         out: &mut Samples,
     ) -> Result<()> {
         if W != self.obs_window() {
-            return Err(Error::arg("obs_windows", format!("windows of {W} observations, the model expects {}", self.obs_window())));
+            return Err(Error::arg(
+                "obs_windows",
+                format!(
+                    "windows of {W} observations, the model expects {}",
+                    self.obs_window()
+                ),
+            ));
         }
         if n == 0 {
             return Err(Error::arg("n_samples", "must be > 0"));
         }
         if !(temperature.is_finite() && temperature > 0.0) {
-            return Err(Error::arg("temperature", format!("must be finite and > 0, got {temperature}")));
+            return Err(Error::arg(
+                "temperature",
+                format!("must be finite and > 0, got {temperature}"),
+            ));
         }
-        if let Some(b) = obs_windows.iter().position(|w| w.iter().flatten().any(|v| !v.is_finite())) {
-            return Err(Error::arg("obs_windows", format!("window {b} contains a non-finite value")));
+        if let Some(b) = obs_windows
+            .iter()
+            .position(|w| w.iter().flatten().any(|v| !v.is_finite()))
+        {
+            return Err(Error::arg(
+                "obs_windows",
+                format!("window {b} contains a non-finite value"),
+            ));
         }
         let batch = obs_windows.len();
         let cfg = &self.model.cfg;
-        let (g_n, c_n, d, l) = (cfg.vqvae.layers, cfg.vqvae.codes, cfg.vqvae.latent_dim, cfg.data.chunk_len);
+        let (g_n, c_n, d, l) = (
+            cfg.vqvae.layers,
+            cfg.vqvae.codes,
+            cfg.vqvae.latent_dim,
+            cfg.data.chunk_len,
+        );
         let cd = l * ACT_DIM;
         out.batch = batch;
         out.n = n;
@@ -203,11 +233,19 @@ impl Policy {
         ensure_len(&mut self.x, batch * W * OBS_DIM);
         for (b, w) in obs_windows.iter().enumerate() {
             for (t, o) in w.iter().enumerate() {
-                m.stats.normalize(o, &mut self.x[(b * W + t) * OBS_DIM..(b * W + t + 1) * OBS_DIM]);
+                m.stats.normalize(
+                    o,
+                    &mut self.x[(b * W + t) * OBS_DIM..(b * W + t + 1) * OBS_DIM],
+                );
             }
         }
         arch.gpt.resize_cache(&mut self.gpt, batch, W);
-        arch.gpt.forward::<f32, rand_chacha::ChaCha8Rng>(&m.prior_params, &self.x, &mut self.gpt, None);
+        arch.gpt.forward::<f32, rand_chacha::ChaCha8Rng>(
+            &m.prior_params,
+            &self.x,
+            &mut self.gpt,
+            None,
+        );
         let od = arch.gpt.output_dim();
         ensure_len(&mut self.last, batch * od);
         for b in 0..batch {
@@ -216,11 +254,23 @@ impl Policy {
         }
         arch.heads.bin.resize_cache(&mut self.bin, batch);
         arch.heads.offset.resize_cache(&mut self.off, batch);
-        arch.heads.bin.forward(&m.prior_params, &self.last, &mut self.bin, batch);
-        arch.heads.offset.forward(&m.prior_params, &self.last, &mut self.off, batch);
+        let (p, last, bin, off) = (&m.prior_params, &self.last, &mut self.bin, &mut self.off);
+        if self.parallel_heads {
+            rayon::join(
+                || arch.heads.bin.forward(p, last, bin, batch),
+                || arch.heads.offset.forward(p, last, off, batch),
+            );
+        } else {
+            arch.heads.bin.forward(p, last, bin, batch);
+            arch.heads.offset.forward(p, last, off, batch);
+        }
         ensure_len(&mut self.probs, batch * g_n * c_n);
         for r in 0..batch * g_n {
-            softmax(&self.bin.out[r * c_n..(r + 1) * c_n], temperature, &mut self.probs[r * c_n..(r + 1) * c_n]);
+            softmax(
+                &self.bin.out[r * c_n..(r + 1) * c_n],
+                temperature,
+                &mut self.probs[r * c_n..(r + 1) * c_n],
+            );
         }
     }
 }

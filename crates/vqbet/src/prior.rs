@@ -84,7 +84,12 @@ impl PriorArch {
         let rows = inp.seqs * inp.t;
         self.resize_cache(c, inp.seqs, inp.t);
         let dropout = dropout && cfg.gpt.dropout > 0.0;
-        self.gpt.forward(params, inp.obs, &mut c.gpt, if dropout { Some(&mut *rng) } else { None });
+        self.gpt.forward(
+            params,
+            inp.obs,
+            &mut c.gpt,
+            if dropout { Some(&mut *rng) } else { None },
+        );
         let f = &c.gpt.out[..rows * self.gpt.output_dim()];
         self.heads.bin.forward(params, f, &mut c.bin, rows);
         self.heads.offset.forward(params, f, &mut c.off, rows);
@@ -100,12 +105,44 @@ impl PriorArch {
             codes: self.heads.codes,
             chunk_dim: self.heads.chunk_dim,
         };
-        let sums = bet_loss(&cfg.loss, &batch, rng, &mut c.d_logits, &mut c.d_offsets, &mut c.scratch, &mut c.used_codes);
+        let sums = bet_loss(
+            &cfg.loss,
+            &batch,
+            rng,
+            &mut c.d_logits,
+            &mut c.d_offsets,
+            &mut c.scratch,
+            &mut c.used_codes,
+        );
         if backward {
-            let PriorCache { gpt, bin, off, d_logits, d_offsets, df, .. } = c;
+            let PriorCache {
+                gpt,
+                bin,
+                off,
+                d_logits,
+                d_offsets,
+                df,
+                ..
+            } = c;
             let f = &gpt.out[..rows * self.gpt.output_dim()];
-            self.heads.bin.backward(params, grads, f, d_logits, bin, Some((&mut df[..], Accum::Replace)), rows);
-            self.heads.offset.backward(params, grads, f, d_offsets, off, Some((&mut df[..], Accum::Add)), rows);
+            self.heads.bin.backward(
+                params,
+                grads,
+                f,
+                d_logits,
+                bin,
+                Some((&mut df[..], Accum::Replace)),
+                rows,
+            );
+            self.heads.offset.backward(
+                params,
+                grads,
+                f,
+                d_offsets,
+                off,
+                Some((&mut df[..], Accum::Add)),
+                rows,
+            );
             self.gpt.backward(params, grads, inp.obs, df, gpt, dropout);
         }
         sums

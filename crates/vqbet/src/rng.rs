@@ -37,7 +37,12 @@ fn mix(mut z: u64) -> u64 {
 /// The generator for `(seed, purpose, a, b)`.
 pub fn stream(seed: u64, purpose: Purpose, a: u64, b: u64) -> ChaCha8Rng {
     let mut key = [0u8; 32];
-    let parts = [mix(seed), mix(seed ^ mix(purpose as u64)), mix(a ^ mix(purpose as u64 + 17)), mix(b ^ mix(a))];
+    let parts = [
+        mix(seed),
+        mix(seed ^ mix(purpose as u64)),
+        mix(a ^ mix(purpose as u64 + 17)),
+        mix(b ^ mix(a)),
+    ];
     for (i, p) in parts.iter().enumerate() {
         key[i * 8..i * 8 + 8].copy_from_slice(&p.to_le_bytes());
     }

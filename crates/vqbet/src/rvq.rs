@@ -49,7 +49,10 @@ pub struct EmaStats<T> {
 impl<T: Float> EmaStats<T> {
     /// Zeroed statistics for `rvq`.
     pub fn new(rvq: &ResidualVq<T>) -> Self {
-        EmaStats { counts: vec![T::ZERO; rvq.layers * rvq.codes], sums: vec![T::ZERO; rvq.embed.len()] }
+        EmaStats {
+            counts: vec![T::ZERO; rvq.layers * rvq.codes],
+            sums: vec![T::ZERO; rvq.embed.len()],
+        }
     }
     /// Resets to zero.
     pub fn clear(&mut self) {
@@ -117,7 +120,14 @@ impl<T: Float> ResidualVq<T> {
 
     /// Quantises `rows` latents `z [rows, D]`: nearest codes into `codes [rows, G]`, `sum_g q_g` into
     /// `qsum [rows, D]`, residual inputs of every layer into `scratch.resid`.
-    pub fn quantize(&self, z: &[T], rows: usize, codes: &mut [u16], qsum: &mut [T], scratch: &mut RvqScratch<T>) {
+    pub fn quantize(
+        &self,
+        z: &[T],
+        rows: usize,
+        codes: &mut [u16],
+        qsum: &mut [T],
+        scratch: &mut RvqScratch<T>,
+    ) {
         let (g_n, c_n, d) = (self.layers, self.codes, self.dim);
         ensure_len(&mut scratch.resid, g_n * rows * d);
         ensure_len(&mut scratch.dots, rows * c_n);
@@ -133,7 +143,15 @@ impl<T: Float> ResidualVq<T> {
             }
             let (done, rest) = scratch.resid.split_at_mut((g + 1) * rows * d);
             let r = &done[g * rows * d..];
-            matmul_nt(&mut scratch.dots[..rows * c_n], r, book, rows, d, c_n, Accum::Replace);
+            matmul_nt(
+                &mut scratch.dots[..rows * c_n],
+                r,
+                book,
+                rows,
+                d,
+                c_n,
+                Accum::Replace,
+            );
             for i in 0..rows {
                 // argmin ||r - e_c||^2 = argmin (||e_c||^2 - 2 r.e_c); ties go to the lowest index.
                 let row = &scratch.dots[i * c_n..(i + 1) * c_n];
@@ -170,7 +188,10 @@ impl<T: Float> ResidualVq<T> {
                 let c = codes[i * g_n + g] as usize;
                 stats.counts[g * c_n + c] += T::ONE;
                 let s = &mut stats.sums[(g * c_n + c) * d..(g * c_n + c + 1) * d];
-                for (a, &v) in s.iter_mut().zip(&resid[(g * rows + i) * d..(g * rows + i + 1) * d]) {
+                for (a, &v) in s
+                    .iter_mut()
+                    .zip(&resid[(g * rows + i) * d..(g * rows + i + 1) * d])
+                {
                     *a += v;
                 }
             }
@@ -217,7 +238,9 @@ mod tests {
     fn quantize_picks_nearest_codes_residually() {
         let mut vq = ResidualVq::<f64>::new(2, 3, 2, 0.8, 1e-5);
         // Layer 0 codes: (0,0), (10,0), (0,10); layer 1 codes: (0,0), (1,0), (0,-1).
-        vq.embed = vec![0.0, 0.0, 10.0, 0.0, 0.0, 10.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0];
+        vq.embed = vec![
+            0.0, 0.0, 10.0, 0.0, 0.0, 10.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0,
+        ];
         let z = [9.0, 0.2, 0.3, 8.8];
         let mut codes = [0u16; 4];
         let mut qsum = [0.0; 4];

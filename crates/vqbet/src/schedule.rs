@@ -11,7 +11,14 @@
 use crate::config::ScheduleKind;
 
 /// Learning rate of step `step` (0-based) of `total`.
-pub fn lr_at(kind: ScheduleKind, base: f64, warmup: usize, min_fraction: f64, step: usize, total: usize) -> f64 {
+pub fn lr_at(
+    kind: ScheduleKind,
+    base: f64,
+    warmup: usize,
+    min_fraction: f64,
+    step: usize,
+    total: usize,
+) -> f64 {
     if step < warmup {
         return base * (step + 1) as f64 / warmup as f64;
     }

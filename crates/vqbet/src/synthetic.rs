@@ -15,8 +15,15 @@ pub fn toy_demonstrations(episodes: usize, len: usize, seed: u64) -> Demonstrati
     for e in 0..episodes {
         let mut rng = stream(seed, Purpose::Split, 1000 + e as u64, 0);
         let goal_right = rng.random::<bool>();
-        let goal = if goal_right { [400.0f32, 300.0] } else { [100.0f32, 150.0] };
-        let mut pos = [rng.random_range(150.0f32..350.0), rng.random_range(150.0f32..350.0)];
+        let goal = if goal_right {
+            [400.0f32, 300.0]
+        } else {
+            [100.0f32, 150.0]
+        };
+        let mut pos = [
+            rng.random_range(150.0f32..350.0),
+            rng.random_range(150.0f32..350.0),
+        ];
         for _ in 0..len {
             let dx = goal[0] - pos[0];
             let dy = goal[1] - pos[1];

@@ -37,7 +37,15 @@ pub fn matmul<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n: us
 
 /// `C[m x n] (+)= A[m x k] * B[n x k]^T` (e.g. `dX = dY W^T`).
 #[track_caller]
-pub fn matmul_nt<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n: usize, acc: Accum) {
+pub fn matmul_nt<T: Float>(
+    c: &mut [T],
+    a: &[T],
+    b: &[T],
+    m: usize,
+    k: usize,
+    n: usize,
+    acc: Accum,
+) {
     assert_eq!(a.len(), m * k, "matmul_nt: lhs is not {m}x{k}");
     assert_eq!(b.len(), n * k, "matmul_nt: rhs is not {n}x{k}");
     assert_eq!(c.len(), m * n, "matmul_nt: dst is not {m}x{n}");
@@ -52,7 +60,15 @@ pub fn matmul_nt<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n:
 
 /// `C[m x n] (+)= A[k x m]^T * B[k x n]` (e.g. `dW += X^T dY`).
 #[track_caller]
-pub fn matmul_tn<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n: usize, acc: Accum) {
+pub fn matmul_tn<T: Float>(
+    c: &mut [T],
+    a: &[T],
+    b: &[T],
+    m: usize,
+    k: usize,
+    n: usize,
+    acc: Accum,
+) {
     assert_eq!(a.len(), k * m, "matmul_tn: lhs is not {k}x{m}");
     assert_eq!(b.len(), k * n, "matmul_tn: rhs is not {k}x{n}");
     assert_eq!(c.len(), m * n, "matmul_tn: dst is not {m}x{n}");
@@ -73,10 +89,12 @@ pub fn matmul_tn<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n:
 
 /// Sum of squares in `f64`, in a fixed order.
 pub fn sum_sq<T: Float>(x: &[T]) -> f64 {
-    x.iter().map(|v| {
-        let v = v.to_f64();
-        v * v
-    }).sum()
+    x.iter()
+        .map(|v| {
+            let v = v.to_f64();
+            v * v
+        })
+        .sum()
 }
 
 /// Resizes `v` to `n` elements (zero-filled when it grows); no reallocation when capacity suffices.

@@ -40,9 +40,28 @@ impl VqVaeArch {
         let v = &cfg.vqvae;
         let mut layout = ParamLayout::new();
         let cd = cfg.chunk_dim();
-        let encoder = Mlp::new(&mut layout, "vqvae.encoder", cd, &v.encoder_hidden, v.latent_dim);
-        let decoder = Mlp::new(&mut layout, "vqvae.decoder", v.latent_dim, &v.decoder_hidden, cd);
-        VqVaeArch { layout, encoder, decoder, latent_dim: v.latent_dim, chunk_dim: cd, act_scale: cfg.data.act_scale }
+        let encoder = Mlp::new(
+            &mut layout,
+            "vqvae.encoder",
+            cd,
+            &v.encoder_hidden,
+            v.latent_dim,
+        );
+        let decoder = Mlp::new(
+            &mut layout,
+            "vqvae.decoder",
+            v.latent_dim,
+            &v.decoder_hidden,
+            cd,
+        );
+        VqVaeArch {
+            layout,
+            encoder,
+            decoder,
+            latent_dim: v.latent_dim,
+            chunk_dim: cd,
+            act_scale: cfg.data.act_scale,
+        }
     }
 }
 
@@ -130,8 +149,19 @@ impl<T: Float> VqVae<T> {
 
     /// Orthogonal weights and zero biases (`weights_init_encoder`), `kaiming_uniform_` codebooks.
     pub fn init<R: rand::Rng + ?Sized>(&mut self, rng: &mut R) {
-        for l in self.arch.encoder.layers.iter().chain(&self.arch.decoder.layers) {
-            fill_orthogonal(&mut self.params[l.w..l.w + l.din * l.dout], l.din, l.dout, rng);
+        for l in self
+            .arch
+            .encoder
+            .layers
+            .iter()
+            .chain(&self.arch.decoder.layers)
+        {
+            fill_orthogonal(
+                &mut self.params[l.w..l.w + l.din * l.dout],
+                l.din,
+                l.dout,
+                rng,
+            );
             if let Some(b) = l.b {
                 self.params[b..b + l.dout].fill(T::ZERO);
             }
@@ -169,13 +199,24 @@ impl<T: Float> VqVae<T> {
     /// Codes of `rows` chunks (pixels, `[rows, chunk_dim]`) into `c.codes`; `c` must be sized for `rows`.
     pub fn encode_codes(&self, chunks_px: &[T], rows: usize, c: &mut Phase1Cache<T>) {
         self.load_x(chunks_px, rows, c);
-        self.arch.encoder.forward(&self.params, &c.x, &mut c.enc, rows);
-        self.rvq.quantize(&c.enc.out, rows, &mut c.codes, &mut c.qsum, &mut c.rvq);
+        self.arch
+            .encoder
+            .forward(&self.params, &c.x, &mut c.enc, rows);
+        self.rvq
+            .quantize(&c.enc.out, rows, &mut c.codes, &mut c.qsum, &mut c.rvq);
     }
 
     /// Decodes `rows` latents `[rows, D]` to chunks in pixels (`out [rows, chunk_dim]`).
-    pub fn decode_latents(&self, latents: &[T], rows: usize, c: &mut Phase1Cache<T>, out: &mut [T]) {
-        self.arch.decoder.forward(&self.params, latents, &mut c.dec, rows);
+    pub fn decode_latents(
+        &self,
+        latents: &[T],
+        rows: usize,
+        c: &mut Phase1Cache<T>,
+        out: &mut [T],
+    ) {
+        self.arch
+            .decoder
+            .forward(&self.params, latents, &mut c.dec, rows);
         let s = T::from_f64(self.arch.act_scale);
         for (o, &v) in out[..rows * self.arch.chunk_dim].iter_mut().zip(&c.dec.out) {
             *o = v * s;
@@ -218,16 +259,25 @@ impl<T: Float> VqVae<T> {
         let (cd, d, g_n) = (self.arch.chunk_dim, self.arch.latent_dim, self.rvq.layers);
         self.resize_cache(c, rows);
         self.load_x(chunks_px, rows, c);
-        self.arch.encoder.forward(&self.params, &c.x, &mut c.enc, rows);
+        self.arch
+            .encoder
+            .forward(&self.params, &c.x, &mut c.enc, rows);
         match anchor {
-            None => self.rvq.quantize(&c.enc.out, rows, &mut c.codes, &mut c.qsum, &mut c.rvq),
+            None => self
+                .rvq
+                .quantize(&c.enc.out, rows, &mut c.codes, &mut c.qsum, &mut c.rvq),
             Some(a) => self.anchored_quantize(a, rows, c),
         }
         self.rvq.accumulate(&c.codes, &c.rvq.resid, rows, stats);
-        self.arch.decoder.forward(&self.params, &c.qsum, &mut c.dec, rows);
+        self.arch
+            .decoder
+            .forward(&self.params, &c.qsum, &mut c.dec, rows);
 
         let n = T::from_usize(total_rows);
-        let mut sums = Phase1Sums { rows, ..Default::default() };
+        let mut sums = Phase1Sums {
+            rows,
+            ..Default::default()
+        };
         let rscale = T::from_f64(cfg.vqvae.recon_weight) / (n * T::from_usize(cd));
         for ((dy, &y), &x) in c.dy.iter_mut().zip(&c.dec.out).zip(&c.x) {
             let diff = y - x;
@@ -240,7 +290,15 @@ impl<T: Float> VqVae<T> {
                 T::ZERO
             };
         }
-        self.arch.decoder.backward(&self.params, grads, &c.qsum, &c.dy, &mut c.dec, Some((&mut c.dq[..], Accum::Replace)), rows);
+        self.arch.decoder.backward(
+            &self.params,
+            grads,
+            &c.qsum,
+            &c.dy,
+            &mut c.dec,
+            Some((&mut c.dq[..], Accum::Replace)),
+            rows,
+        );
         let gs = T::from_usize(g_n);
         for (dz, &dq) in c.dz.iter_mut().zip(&c.dq) {
             *dz = gs * dq;
@@ -258,7 +316,9 @@ impl<T: Float> VqVae<T> {
                 }
             }
         }
-        self.arch.encoder.backward(&self.params, grads, &c.x, &c.dz, &mut c.enc, None, rows);
+        self.arch
+            .encoder
+            .backward(&self.params, grads, &c.x, &c.dz, &mut c.enc, None, rows);
         sums
     }
 
@@ -267,14 +327,29 @@ impl<T: Float> VqVae<T> {
         let (d, g_n) = (self.arch.latent_dim, self.rvq.layers);
         self.resize_cache(c, rows);
         self.encode_codes(chunks_px, rows, c);
-        self.arch.decoder.forward(&self.params, &c.qsum, &mut c.dec, rows);
-        let mut sums = Phase1Sums { rows, ..Default::default() };
-        sums.recon_abs = c.dec.out.iter().zip(&c.x).map(|(&y, &x)| (y - x).abs().to_f64()).sum();
+        self.arch
+            .decoder
+            .forward(&self.params, &c.qsum, &mut c.dec, rows);
+        let mut sums = Phase1Sums {
+            rows,
+            ..Default::default()
+        };
+        sums.recon_abs = c
+            .dec
+            .out
+            .iter()
+            .zip(&c.x)
+            .map(|(&y, &x)| (y - x).abs().to_f64())
+            .sum();
         for g in 0..g_n {
             for i in 0..rows {
                 let e = self.rvq.code(g, c.codes[i * g_n + g] as usize);
                 let r = &c.rvq.resid[(g * rows + i) * d..(g * rows + i + 1) * d];
-                sums.commit_sq += r.iter().zip(e).map(|(&a, &b)| ((a - b) * (a - b)).to_f64()).sum::<f64>();
+                sums.commit_sq += r
+                    .iter()
+                    .zip(e)
+                    .map(|(&a, &b)| ((a - b) * (a - b)).to_f64())
+                    .sum::<f64>();
             }
         }
         sums
@@ -295,7 +370,12 @@ impl<T: Float> VqVae<T> {
                 let e = self.rvq.code(g, a.codes[i * g_n + g] as usize);
                 for k in 0..d {
                     // r_g = z - sum_{h<g} q_h
-                    let prev = if g == 0 { z[k] } else { c.rvq.resid[((g - 1) * rows + i) * d + k] - self.rvq.code(g - 1, a.codes[i * g_n + g - 1] as usize)[k] };
+                    let prev = if g == 0 {
+                        z[k]
+                    } else {
+                        c.rvq.resid[((g - 1) * rows + i) * d + k]
+                            - self.rvq.code(g - 1, a.codes[i * g_n + g - 1] as usize)[k]
+                    };
                     c.rvq.resid[(g * rows + i) * d + k] = prev;
                     q[k] += e[k];
                 }

@@ -8,12 +8,18 @@ use vqbet::data::ObsStats;
 use vqbet::{Error, Params, Policy, Samples, VqBet};
 
 fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("vqbet-ckpt-{name}-{}.safetensors", std::process::id()))
+    std::env::temp_dir().join(format!(
+        "vqbet-ckpt-{name}-{}.safetensors",
+        std::process::id()
+    ))
 }
 
 fn model(seed: u64) -> VqBet<f32> {
     let cfg = Params::tiny().check().unwrap();
-    let mut stats = ObsStats { min: [3.0; 20], max: [500.0; 20] };
+    let mut stats = ObsStats {
+        min: [3.0; 20],
+        max: [500.0; 20],
+    };
     stats.min[4] = 17.5;
     VqBet::random(&cfg, stats, seed)
 }
@@ -29,16 +35,28 @@ fn err_of(bytes: &[u8]) -> String {
 /// Re-serialises `bytes` after editing its tensors and metadata.
 fn rewrite(
     bytes: &[u8],
-    edit: impl FnOnce(&mut Vec<(String, safetensors::Dtype, Vec<usize>, Vec<u8>)>, &mut HashMap<String, String>),
+    edit: impl FnOnce(
+        &mut Vec<(String, safetensors::Dtype, Vec<usize>, Vec<u8>)>,
+        &mut HashMap<String, String>,
+    ),
 ) -> Vec<u8> {
     let st = safetensors::SafeTensors::deserialize(bytes).unwrap();
     let (_, header) = safetensors::SafeTensors::read_metadata(bytes).unwrap();
     let mut meta = header.metadata().clone().unwrap();
-    let mut ts: Vec<_> = st.tensors().into_iter().map(|(n, t)| (n, t.dtype(), t.shape().to_vec(), t.data().to_vec())).collect();
+    let mut ts: Vec<_> = st
+        .tensors()
+        .into_iter()
+        .map(|(n, t)| (n, t.dtype(), t.shape().to_vec(), t.data().to_vec()))
+        .collect();
     edit(&mut ts, &mut meta);
     let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = ts
         .iter()
-        .map(|(n, d, s, b)| (n.clone(), safetensors::tensor::TensorView::new(*d, s.clone(), b).unwrap()))
+        .map(|(n, d, s, b)| {
+            (
+                n.clone(),
+                safetensors::tensor::TensorView::new(*d, s.clone(), b).unwrap(),
+            )
+        })
         .collect();
     safetensors::serialize(views, Some(meta)).unwrap()
 }
@@ -55,8 +73,13 @@ fn round_trip_is_exact_and_policies_agree() {
     let (mut a, mut b) = (Samples::default(), Samples::default());
     let mut ra = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
     let mut rb = ra.clone();
-    Policy::new(m).sample(&obs, 8, 1.0, &mut ra, &mut a).unwrap();
-    Policy::load(&path).unwrap().sample(&obs, 8, 1.0, &mut rb, &mut b).unwrap();
+    Policy::new(m)
+        .sample(&obs, 8, 1.0, &mut ra, &mut a)
+        .unwrap();
+    Policy::load(&path)
+        .unwrap()
+        .sample(&obs, 8, 1.0, &mut rb, &mut b)
+        .unwrap();
     assert_eq!(a, b);
     std::fs::remove_file(&path).unwrap();
 }
@@ -92,10 +115,22 @@ fn tensors_use_pytorch_names_layout_and_f32() {
     let lin = &m.prior.gpt.wte;
     let (o, i) = (3, 7);
     let b = &wte.data()[(o * 20 + i) * 4..(o * 20 + i + 1) * 4];
-    assert_eq!(f32::from_le_bytes([b[0], b[1], b[2], b[3]]), m.prior_params[lin.w + i * lin.dout + o]);
-    assert_eq!(st.tensor("vqvae.rvq.1.embed").unwrap().shape(), &[cfg.vqvae.codes, cfg.vqvae.latent_dim]);
-    assert_eq!(st.tensor("gpt.h.1.attn.c_attn.weight").unwrap().shape(), &[3 * cfg.gpt.n_embd, cfg.gpt.n_embd]);
-    assert!(st.tensor("gpt.lm_head.bias").is_err(), "lm_head has no bias");
+    assert_eq!(
+        f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        m.prior_params[lin.w + i * lin.dout + o]
+    );
+    assert_eq!(
+        st.tensor("vqvae.rvq.1.embed").unwrap().shape(),
+        &[cfg.vqvae.codes, cfg.vqvae.latent_dim]
+    );
+    assert_eq!(
+        st.tensor("gpt.h.1.attn.c_attn.weight").unwrap().shape(),
+        &[3 * cfg.gpt.n_embd, cfg.gpt.n_embd]
+    );
+    assert!(
+        st.tensor("gpt.lm_head.bias").is_err(),
+        "lm_head has no bias"
+    );
     let (_, header) = safetensors::SafeTensors::read_metadata(&bytes).unwrap();
     let meta = header.metadata().clone().unwrap();
     assert_eq!(meta["format"], FORMAT);
@@ -118,14 +153,24 @@ fn corrupt_and_mismatched_files_are_rejected_clearly() {
     // Missing, extra, reshaped, retyped and non-finite tensors.
     let missing = rewrite(&good, |ts, _| ts.retain(|t| t.0 != "gpt.ln_f.bias"));
     assert!(err_of(&missing).contains("missing tensor `gpt.ln_f.bias`"));
-    let extra = rewrite(&good, |ts, _| ts.push(("gpt.h.9.ln_1.weight".into(), safetensors::Dtype::F32, vec![1], vec![0; 4])));
+    let extra = rewrite(&good, |ts, _| {
+        ts.push((
+            "gpt.h.9.ln_1.weight".into(),
+            safetensors::Dtype::F32,
+            vec![1],
+            vec![0; 4],
+        ))
+    });
     assert!(err_of(&extra).contains("unexpected tensors for this config: gpt.h.9.ln_1.weight"));
     let reshaped = rewrite(&good, |ts, _| {
         let t = ts.iter_mut().find(|t| t.0 == "gpt.wte.weight").unwrap();
         t.2 = vec![t.2[1], t.2[0]];
     });
     let e = err_of(&reshaped);
-    assert!(e.contains("`gpt.wte.weight` has shape [20, 32]") && e.contains("[32, 20]"), "{e}");
+    assert!(
+        e.contains("`gpt.wte.weight` has shape [20, 32]") && e.contains("[32, 20]"),
+        "{e}"
+    );
     let retyped = rewrite(&good, |ts, _| {
         let t = ts.iter_mut().find(|t| t.0 == "stats.obs_min").unwrap();
         t.1 = safetensors::Dtype::I32;
@@ -151,5 +196,7 @@ fn corrupt_and_mismatched_files_are_rejected_clearly() {
     assert!(err_of(&invalid_cfg).contains("gpt.n_head"));
     // Missing file.
     let e = checkpoint::load(Path::new("/nonexistent/strong.safetensors")).unwrap_err();
-    assert!(matches!(e, Error::Io { .. }) && e.to_string().contains("/nonexistent/strong.safetensors"));
+    assert!(
+        matches!(e, Error::Io { .. }) && e.to_string().contains("/nonexistent/strong.safetensors")
+    );
 }

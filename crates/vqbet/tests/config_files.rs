@@ -12,10 +12,19 @@ fn config_dir() -> PathBuf {
 
 #[test]
 fn shipped_presets_match_the_builtin_ones() {
-    assert_eq!(Params::load(&config_dir().join("vqbet-official.toml")).unwrap(), Params::official());
-    assert_eq!(Params::load(&config_dir().join("vqbet-cpu.toml")).unwrap(), Params::cpu());
+    assert_eq!(
+        Params::load(&config_dir().join("vqbet-official.toml")).unwrap(),
+        Params::official()
+    );
+    assert_eq!(
+        Params::load(&config_dir().join("vqbet-cpu.toml")).unwrap(),
+        Params::cpu()
+    );
     for p in [Params::official(), Params::cpu(), Params::tiny()] {
-        assert_eq!(Params::from_toml_str(&p.to_toml(), "round trip").unwrap(), p);
+        assert_eq!(
+            Params::from_toml_str(&p.to_toml(), "round trip").unwrap(),
+            p
+        );
     }
 }
 
@@ -40,7 +49,10 @@ fn parse_errors_name_the_field() {
     assert!(parse_err(&bad_enum).contains("nearest"));
     // Values that parse but are out of range fail in check(), naming the dotted field.
     let zero = good.replace("val_every = 500", "val_every = 0");
-    let e = Params::from_toml_str(&zero, "t").unwrap().check().unwrap_err();
+    let e = Params::from_toml_str(&zero, "t")
+        .unwrap()
+        .check()
+        .unwrap_err();
     assert!(e.to_string().contains("phase2.val_every"), "{e}");
 }
 
@@ -58,7 +70,11 @@ fn official_architecture_has_the_reference_parameter_counts() {
     let vq = VqVaeArch::new(&cfg);
     assert_eq!(vq.layout.count_prefix("vqvae.encoder."), 83_968);
     assert_eq!(vq.layout.count_prefix("vqvae.decoder."), 83_466);
-    // The CPU preset is the 1.19 M-parameter model of the feasibility study.
+    // The CPU preset is the ~1.19 M-parameter model of the feasibility study. By hand: GPT
+    // wte 20*128+128, wpe 5*128, 4 x (2 LN 512 + c_attn 128*384+384 + c_proj 128*128+128
+    // + c_fc 128*512+512 + proj 512*128+128), ln_f 256, lm_head 128*256 = 829,440;
+    // bin head 2*(256*256+256) + 256*32+32 = 139,808; offset head 2*(256*256+256) + 256*320+320 = 213,824.
     let cpu = PriorArch::new(&Params::cpu().check().unwrap());
-    assert!((1_150_000..1_230_000).contains(&cpu.layout.len()), "{}", cpu.layout.len());
+    assert_eq!(cpu.layout.count_prefix("gpt."), 829_440);
+    assert_eq!(cpu.layout.len(), 829_440 + 139_808 + 213_824);
 }

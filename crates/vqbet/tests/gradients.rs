@@ -28,7 +28,9 @@ fn rng(seed: u64) -> ChaCha8Rng {
 }
 
 fn randv(n: usize, scale: f64, r: &mut ChaCha8Rng) -> Vec<f64> {
-    (0..n).map(|_| scale * (2.0 * r.random::<f64>() - 1.0)).collect()
+    (0..n)
+        .map(|_| scale * (2.0 * r.random::<f64>() - 1.0))
+        .collect()
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -52,15 +54,26 @@ fn numeric(f: &mut dyn FnMut(&[f64]) -> f64, x: &[f64], range: std::ops::Range<u
 
 fn rel_err(analytic: &[f64], numeric: &[f64]) -> f64 {
     assert_eq!(analytic.len(), numeric.len());
-    let diff: f64 = analytic.iter().zip(numeric).map(|(a, n)| (a - n).powi(2)).sum::<f64>().sqrt();
+    let diff: f64 = analytic
+        .iter()
+        .zip(numeric)
+        .map(|(a, n)| (a - n).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let norm: f64 = numeric.iter().map(|n| n * n).sum::<f64>().sqrt();
-    assert!(norm > 0.0, "numerical gradient is zero: the check would be vacuous");
+    assert!(
+        norm > 0.0,
+        "numerical gradient is zero: the check would be vacuous"
+    );
     diff / norm
 }
 
 fn assert_close(what: &str, analytic: &[f64], numeric: &[f64]) {
     let e = rel_err(analytic, numeric);
-    println!("gradcheck {what:<40} n = {:>5}  relative error = {e:.2e}", analytic.len());
+    println!(
+        "gradcheck {what:<40} n = {:>5}  relative error = {e:.2e}",
+        analytic.len()
+    );
     assert!(e <= TOL, "{what}: relative error {e:.3e} > {TOL:e}");
 }
 
@@ -81,8 +94,16 @@ fn linear() {
         lin.forward(p, x, &mut y, rows);
         dot(&y, &w)
     };
-    assert_close("linear: params", &g, &numeric(&mut |pp| f(pp, &x), &p, 0..p.len()));
-    assert_close("linear: input", &dx, &numeric(&mut |xx| f(&p, xx), &x, 0..x.len()));
+    assert_close(
+        "linear: params",
+        &g,
+        &numeric(&mut |pp| f(pp, &x), &p, 0..p.len()),
+    );
+    assert_close(
+        "linear: input",
+        &dx,
+        &numeric(&mut |xx| f(&p, xx), &x, 0..x.len()),
+    );
 }
 
 #[test]
@@ -104,8 +125,16 @@ fn layer_norm() {
     let mut dx = vec![1.0; x.len()];
     ln.backward(&p, &mut g, &w, &xh, &rs, &mut dx, Accum::Add, rows);
     dx.iter_mut().for_each(|v| *v -= 1.0); // Accum::Add added on top of ones
-    assert_close("layer_norm: params", &g, &numeric(&mut |pp| f(pp, &x).0, &p, 0..p.len()));
-    assert_close("layer_norm: input", &dx, &numeric(&mut |xx| f(&p, xx).0, &x, 0..x.len()));
+    assert_close(
+        "layer_norm: params",
+        &g,
+        &numeric(&mut |pp| f(pp, &x).0, &p, 0..p.len()),
+    );
+    assert_close(
+        "layer_norm: input",
+        &dx,
+        &numeric(&mut |xx| f(&p, xx).0, &x, 0..x.len()),
+    );
 }
 
 #[test]
@@ -136,14 +165,30 @@ fn relu_mlp() {
     mlp.forward(&p, &x, &mut cache, rows);
     let mut g = vec![0.0; p.len()];
     let mut dx = vec![0.0; x.len()];
-    mlp.backward(&p, &mut g, &x, &w, &mut cache, Some((&mut dx, Accum::Replace)), rows);
+    mlp.backward(
+        &p,
+        &mut g,
+        &x,
+        &w,
+        &mut cache,
+        Some((&mut dx, Accum::Replace)),
+        rows,
+    );
     let f = |p: &[f64], x: &[f64]| {
         let mut c = mlp.cache::<f64>(rows);
         mlp.forward(p, x, &mut c, rows);
         dot(&c.out, &w)
     };
-    assert_close("relu mlp: params", &g, &numeric(&mut |pp| f(pp, &x), &p, 0..p.len()));
-    assert_close("relu mlp: input", &dx, &numeric(&mut |xx| f(&p, xx), &x, 0..x.len()));
+    assert_close(
+        "relu mlp: params",
+        &g,
+        &numeric(&mut |pp| f(pp, &x), &p, 0..p.len()),
+    );
+    assert_close(
+        "relu mlp: input",
+        &dx,
+        &numeric(&mut |xx| f(&p, xx), &x, 0..x.len()),
+    );
 }
 
 #[test]
@@ -165,7 +210,11 @@ fn causal_attention_core_with_and_without_dropout_mask() {
         let (_, probs) = f(&qkv);
         let mut d = vec![0.0; qkv.len()];
         att.core_backward(&qkv, &probs, m, &w, &mut d, seqs, t);
-        let name = if m.is_some() { "attention core (dropout mask)" } else { "attention core" };
+        let name = if m.is_some() {
+            "attention core (dropout mask)"
+        } else {
+            "attention core"
+        };
         assert_close(name, &d, &numeric(&mut |q| f(q).0, &qkv, 0..qkv.len()));
     }
 }
@@ -186,7 +235,11 @@ fn positional_embedding() {
         dot(&h, &w)
     };
     // Rows t..block_size are unused: compare only the used rows (numerical gradient elsewhere is 0).
-    assert_close("positional embedding", &g[..t * d], &numeric(&mut f, &p, 0..t * d));
+    assert_close(
+        "positional embedding",
+        &g[..t * d],
+        &numeric(&mut f, &p, 0..t * d),
+    );
     assert!(g[t * d..].iter().all(|&v| v == 0.0));
 }
 
@@ -198,7 +251,11 @@ fn focal_loss() {
         let mut dz = vec![0.0; 6];
         focal(&z, target, gamma, 1.0, &mut dz);
         let mut f = |z: &[f64]| focal(z, target, gamma, 1.0, &mut [0.0; 6]);
-        assert_close(&format!("focal gamma={gamma}"), &dz, &numeric(&mut f, &z, 0..6));
+        assert_close(
+            &format!("focal gamma={gamma}"),
+            &dz,
+            &numeric(&mut f, &z, 0..6),
+        );
     }
 }
 
@@ -222,7 +279,14 @@ fn tiny_cfg(offset_codes: OffsetCodes, dropout: f64) -> ValidConfig {
 }
 
 fn random_model(cfg: &ValidConfig, seed: u64) -> VqBet<f64> {
-    let mut m = VqBet::<f64>::random(cfg, ObsStats { min: [0.0; 20], max: [1.0; 20] }, seed);
+    let mut m = VqBet::<f64>::random(
+        cfg,
+        ObsStats {
+            min: [0.0; 20],
+            max: [1.0; 20],
+        },
+        seed,
+    );
     // Larger-than-init weights so that every layer contributes visibly to the gradient.
     let mut r = rng(seed + 100);
     for v in m.prior_params.iter_mut() {
@@ -240,7 +304,9 @@ fn bet_loss_wrt_logits_and_offsets() {
     let offsets = randv(rows * g_n * c_n * cd, 3.0, &mut r);
     let chunks = randv(rows * cd, 5.0, &mut r);
     let table = randv(c_n * c_n * cd, 5.0, &mut r);
-    let codes: Vec<u16> = (0..rows * g_n).map(|_| r.random_range(0..c_n as u16)).collect();
+    let codes: Vec<u16> = (0..rows * g_n)
+        .map(|_| r.random_range(0..c_n as u16))
+        .collect();
     for mode in [OffsetCodes::GroundTruth, OffsetCodes::Sampled] {
         let mut w = cfg.loss.clone();
         w.offset_codes = mode;
@@ -265,8 +331,16 @@ fn bet_loss_wrt_logits_and_offsets() {
         let (mut dl, mut dof) = (vec![0.0; logits.len()], vec![0.0; offsets.len()]);
         eval(&logits, &offsets, &mut dl, &mut dof);
         let (mut sl, mut so) = (vec![0.0; logits.len()], vec![0.0; offsets.len()]);
-        let nl = numeric(&mut |x| eval(x, &offsets, &mut sl, &mut so), &logits, 0..logits.len());
-        let no = numeric(&mut |x| eval(&logits, x, &mut sl, &mut so), &offsets, 0..offsets.len());
+        let nl = numeric(
+            &mut |x| eval(x, &offsets, &mut sl, &mut so),
+            &logits,
+            0..logits.len(),
+        );
+        let no = numeric(
+            &mut |x| eval(&logits, x, &mut sl, &mut so),
+            &offsets,
+            0..offsets.len(),
+        );
         assert_close(&format!("bet loss {mode:?}: logits"), &dl, &nl);
         assert_close(&format!("bet loss {mode:?}: offsets"), &dof, &no);
     }
@@ -282,12 +356,31 @@ fn full_prior_check(cfg: &ValidConfig, what: &str) {
     let obs = randv(rows * 20, 1.0, &mut r);
     let chunks = randv(rows * cd, 4.0, &mut r);
     let table = randv(c_n.pow(g_n as u32) * cd, 4.0, &mut r);
-    let codes: Vec<u16> = (0..rows * g_n).map(|_| r.random_range(0..c_n as u16)).collect();
-    let inp = ShardInputs { obs: &obs, target_chunks: &chunks, target_codes: &codes, seqs, t };
+    let codes: Vec<u16> = (0..rows * g_n)
+        .map(|_| r.random_range(0..c_n as u16))
+        .collect();
+    let inp = ShardInputs {
+        obs: &obs,
+        target_chunks: &chunks,
+        target_codes: &codes,
+        seqs,
+        t,
+    };
     let arch = &model.prior;
     let mut cache = arch.cache::<f64>(seqs, t);
     let mut loss = |p: &[f64], g: &mut [f64], backward: bool| {
-        let s = arch.loss_grad(cfg, p, g, &inp, &table, rows, &mut cache, &mut rng(77), true, backward);
+        let s = arch.loss_grad(
+            cfg,
+            p,
+            g,
+            &inp,
+            &table,
+            rows,
+            &mut cache,
+            &mut rng(77),
+            true,
+            backward,
+        );
         s.total(&cfg.loss, cd)
     };
     let p0 = model.prior_params.clone();
@@ -301,7 +394,11 @@ fn full_prior_check(cfg: &ValidConfig, what: &str) {
         if spec.name == "gpt.wpe.weight" {
             // Only the first `t` rows are used by a window of t tokens.
             let used = spec.offset..spec.offset + t * cfg.gpt.n_embd;
-            assert_close(&format!("{what}: {}", spec.name), &g[used.clone()], &num[used.clone()]);
+            assert_close(
+                &format!("{what}: {}", spec.name),
+                &g[used.clone()],
+                &num[used.clone()],
+            );
             assert!(g[used.end..rg.end].iter().all(|&v| v == 0.0));
             continue;
         }
@@ -312,18 +409,27 @@ fn full_prior_check(cfg: &ValidConfig, what: &str) {
 
 #[test]
 fn full_phase2_loss_sampled_codes() {
-    full_prior_check(&tiny_cfg(OffsetCodes::Sampled, 0.0), "phase-2 loss (sampled)");
+    full_prior_check(
+        &tiny_cfg(OffsetCodes::Sampled, 0.0),
+        "phase-2 loss (sampled)",
+    );
 }
 
 #[test]
 fn full_phase2_loss_ground_truth_codes() {
-    full_prior_check(&tiny_cfg(OffsetCodes::GroundTruth, 0.0), "phase-2 loss (ground truth)");
+    full_prior_check(
+        &tiny_cfg(OffsetCodes::GroundTruth, 0.0),
+        "phase-2 loss (ground truth)",
+    );
 }
 
 #[test]
 fn full_phase2_loss_with_dropout() {
     // The generator is re-seeded at every evaluation, so the dropout masks are the same constants.
-    full_prior_check(&tiny_cfg(OffsetCodes::Sampled, 0.2), "phase-2 loss (dropout 0.2)");
+    full_prior_check(
+        &tiny_cfg(OffsetCodes::Sampled, 0.2),
+        "phase-2 loss (dropout 0.2)",
+    );
 }
 
 #[test]
@@ -345,13 +451,25 @@ fn phase1_loss_straight_through_surrogate() {
         vq.arch.encoder.forward(&vq.params, &x, &mut enc, rows);
         z0.copy_from_slice(&enc.out);
     }
-    let anchor = Phase1Anchor { codes: c.codes.clone(), z0 };
+    let anchor = Phase1Anchor {
+        codes: c.codes.clone(),
+        z0,
+    };
     let mut stats = EmaStats::new(&vq.rvq);
     let mut eval = |p: &[f64], g: &mut [f64]| {
         let mut m = vq.clone();
         m.params.copy_from_slice(p);
         let mut cache = m.cache(rows);
-        let s = m.loss_grad(&cfg, &chunks, rows, rows, g, &mut cache, &mut stats, Some(&anchor));
+        let s = m.loss_grad(
+            &cfg,
+            &chunks,
+            rows,
+            rows,
+            g,
+            &mut cache,
+            &mut stats,
+            Some(&anchor),
+        );
         s.total(&cfg, &m.arch)
     };
     let p0 = vq.params.clone();
@@ -360,7 +478,16 @@ fn phase1_loss_straight_through_surrogate() {
     // Without an anchor the loss (codes from the real quantiser) agrees at the anchor point.
     let mut g_real = vec![0.0; p0.len()];
     let mut cache = vq.cache(rows);
-    let real = vq.loss_grad(&cfg, &chunks, rows, rows, &mut g_real, &mut cache, &mut EmaStats::new(&vq.rvq), None);
+    let real = vq.loss_grad(
+        &cfg,
+        &chunks,
+        rows,
+        rows,
+        &mut g_real,
+        &mut cache,
+        &mut EmaStats::new(&vq.rvq),
+        None,
+    );
     let mut g_tmp = vec![0.0; p0.len()];
     assert!((real.total(&cfg, &vq.arch) - eval(&p0, &mut g_tmp)).abs() < 1e-12);
     // The straight-through gradient is the surrogate's exact gradient (equal up to summation order).
@@ -369,7 +496,11 @@ fn phase1_loss_straight_through_surrogate() {
     let num = numeric(&mut |p| eval(p, &mut scratch), &p0, 0..p0.len());
     for spec in vq.arch.layout.specs() {
         let rg = spec.offset..spec.offset + spec.len;
-        assert_close(&format!("phase-1 loss: {}", spec.name), &g[rg.clone()], &num[rg]);
+        assert_close(
+            &format!("phase-1 loss: {}", spec.name),
+            &g[rg.clone()],
+            &num[rg],
+        );
     }
     assert_close("phase-1 loss: all parameters", &g, &num);
 }
@@ -386,17 +517,53 @@ fn f32_gradients_agree_with_f64() {
     let obs = randv(rows * 20, 1.0, &mut r);
     let chunks = randv(rows * cd, 4.0, &mut r);
     let table = randv(c_n.pow(g_n as u32) * cd, 4.0, &mut r);
-    let codes: Vec<u16> = (0..rows * g_n).map(|_| r.random_range(0..c_n as u16)).collect();
+    let codes: Vec<u16> = (0..rows * g_n)
+        .map(|_| r.random_range(0..c_n as u16))
+        .collect();
     let to32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
     let (obs32, chunks32, table32) = (to32(&obs), to32(&chunks), to32(&table));
     let mut g64 = vec![0.0f64; m64.prior_params.len()];
     let mut g32 = vec![0.0f32; m64.prior_params.len()];
-    let inp64 = ShardInputs { obs: &obs, target_chunks: &chunks, target_codes: &codes, seqs, t };
-    let inp32 = ShardInputs { obs: &obs32, target_chunks: &chunks32, target_codes: &codes, seqs, t };
+    let inp64 = ShardInputs {
+        obs: &obs,
+        target_chunks: &chunks,
+        target_codes: &codes,
+        seqs,
+        t,
+    };
+    let inp32 = ShardInputs {
+        obs: &obs32,
+        target_chunks: &chunks32,
+        target_codes: &codes,
+        seqs,
+        t,
+    };
     let mut c64 = m64.prior.cache::<f64>(seqs, t);
     let mut c32 = m32.prior.cache::<f32>(seqs, t);
-    let l64 = m64.prior.loss_grad(&cfg, &m64.prior_params, &mut g64, &inp64, &table, rows, &mut c64, &mut rng(1), true, true);
-    let l32 = m32.prior.loss_grad(&cfg, &m32.prior_params, &mut g32, &inp32, &table32, rows, &mut c32, &mut rng(1), true, true);
+    let l64 = m64.prior.loss_grad(
+        &cfg,
+        &m64.prior_params,
+        &mut g64,
+        &inp64,
+        &table,
+        rows,
+        &mut c64,
+        &mut rng(1),
+        true,
+        true,
+    );
+    let l32 = m32.prior.loss_grad(
+        &cfg,
+        &m32.prior_params,
+        &mut g32,
+        &inp32,
+        &table32,
+        rows,
+        &mut c32,
+        &mut rng(1),
+        true,
+        true,
+    );
     let (a, b) = (l64.total(&cfg.loss, cd), l32.total(&cfg.loss, cd));
     assert!((a - b).abs() / a.abs() < 1e-5, "loss f64 {a} vs f32 {b}");
     let g32: Vec<f64> = g32.iter().map(|&x| x as f64).collect();

@@ -21,9 +21,15 @@ fn chunks_are_decoded_codes_plus_offsets_and_latents_are_code_sums() {
     let mut p = policy(1);
     let obs = obs_windows(3);
     let mut s = Samples::default();
-    p.sample(&obs, 6, 1.0, &mut ChaCha8Rng::seed_from_u64(2), &mut s).unwrap();
+    p.sample(&obs, 6, 1.0, &mut ChaCha8Rng::seed_from_u64(2), &mut s)
+        .unwrap();
     let m = p.model().clone();
-    let (g_n, c_n, d, l) = (m.cfg.vqvae.layers, m.cfg.vqvae.codes, m.cfg.vqvae.latent_dim, m.cfg.data.chunk_len);
+    let (g_n, c_n, d, l) = (
+        m.cfg.vqvae.layers,
+        m.cfg.vqvae.codes,
+        m.cfg.vqvae.latent_dim,
+        m.cfg.data.chunk_len,
+    );
     let cd = 2 * l;
     // Offsets recomputed through the training path (all tokens), read at the last token.
     let arch = &m.prior;
@@ -31,12 +37,16 @@ fn chunks_are_decoded_codes_plus_offsets_and_latents_are_code_sums() {
     let mut x = vec![0.0f32; 3 * 5 * 20];
     for (b, w) in obs.iter().enumerate() {
         for (t, o) in w.iter().enumerate() {
-            m.stats.normalize(o, &mut x[(b * 5 + t) * 20..(b * 5 + t + 1) * 20]);
+            m.stats
+                .normalize(o, &mut x[(b * 5 + t) * 20..(b * 5 + t + 1) * 20]);
         }
     }
-    arch.gpt.forward::<f32, ChaCha8Rng>(&m.prior_params, &x, &mut gc, None);
+    arch.gpt
+        .forward::<f32, ChaCha8Rng>(&m.prior_params, &x, &mut gc, None);
     let mut oc = arch.heads.offset.cache::<f32>(15);
-    arch.heads.offset.forward(&m.prior_params, &gc.out, &mut oc, 15);
+    arch.heads
+        .offset
+        .forward(&m.prior_params, &gc.out, &mut oc, 15);
     let mut dc = m.vqvae.cache(1);
     for b in 0..3 {
         for i in 0..6 {
@@ -53,7 +63,10 @@ fn chunks_are_decoded_codes_plus_offsets_and_latents_are_code_sums() {
                     want += oc.out[((row * g_n + g) * c_n + codes[g] as usize) * cd + k];
                 }
                 let got = s.chunk(b, i)[k / 2][k % 2];
-                assert!((got - want).abs() <= 1e-3 * want.abs().max(1.0), "{got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 1e-3 * want.abs().max(1.0),
+                    "{got} vs {want}"
+                );
             }
         }
     }
@@ -64,10 +77,13 @@ fn sampling_is_deterministic_and_batching_does_not_change_results() {
     let mut p = policy(3);
     let obs = obs_windows(4);
     let (mut a, mut b) = (Samples::default(), Samples::default());
-    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(4), &mut a).unwrap();
-    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(4), &mut b).unwrap();
+    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(4), &mut a)
+        .unwrap();
+    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(4), &mut b)
+        .unwrap();
     assert_eq!(a, b);
-    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(5), &mut b).unwrap();
+    p.sample(&obs, 5, 0.7, &mut ChaCha8Rng::seed_from_u64(5), &mut b)
+        .unwrap();
     assert_ne!(a.codes, b.codes);
     // Window 2 alone, with the generator advanced past the draws of windows 0 and 1 (5 samples x 2 layers each).
     let mut rng = ChaCha8Rng::seed_from_u64(4);
@@ -91,7 +107,14 @@ fn code_frequencies_follow_the_tempered_softmax() {
     let n = 20_000;
     for temperature in [1.0f32, 0.5] {
         let mut s = Samples::default();
-        p.sample(&obs, n, temperature, &mut ChaCha8Rng::seed_from_u64(7), &mut s).unwrap();
+        p.sample(
+            &obs,
+            n,
+            temperature,
+            &mut ChaCha8Rng::seed_from_u64(7),
+            &mut s,
+        )
+        .unwrap();
         let probs = p.code_probabilities().to_vec(); // [batch=1, G, C] from the last call
         let (g_n, c_n) = (s.layers, probs.len() / s.layers);
         for g in 0..g_n {
@@ -104,7 +127,10 @@ fn code_frequencies_follow_the_tempered_softmax() {
                 let want = probs[g * c_n + c] as f64;
                 // 5 standard errors of a binomial proportion.
                 let tol = 5.0 * (want * (1.0 - want) / n as f64).sqrt() + 1e-3;
-                assert!((f - want).abs() < tol, "T={temperature} layer {g} code {c}: {f} vs {want}");
+                assert!(
+                    (f - want).abs() < tol,
+                    "T={temperature} layer {g} code {c}: {f} vs {want}"
+                );
             }
         }
     }
@@ -117,14 +143,22 @@ fn bad_arguments_are_errors() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let obs = obs_windows(1);
     for (n, t) in [(0usize, 1.0f32), (4, 0.0), (4, f32::NAN), (4, -1.0)] {
-        assert!(matches!(p.sample(&obs, n, t, &mut rng, &mut s), Err(Error::Argument { .. })));
+        assert!(matches!(
+            p.sample(&obs, n, t, &mut rng, &mut s),
+            Err(Error::Argument { .. })
+        ));
     }
     let short = [[[1.0f32; 20]; 3]];
     let e = p.sample(&short, 4, 1.0, &mut rng, &mut s).unwrap_err();
     assert!(e.to_string().contains("expects 5"), "{e}");
     let mut bad = obs.clone();
     bad[0][2][7] = f32::INFINITY;
-    assert!(p.sample(&bad, 4, 1.0, &mut rng, &mut s).unwrap_err().to_string().contains("non-finite"));
+    assert!(
+        p.sample(&bad, 4, 1.0, &mut rng, &mut s)
+            .unwrap_err()
+            .to_string()
+            .contains("non-finite")
+    );
     // An empty batch is fine.
     let none: [[[f32; 20]; 5]; 0] = [];
     p.sample(&none, 4, 1.0, &mut rng, &mut s).unwrap();

@@ -35,7 +35,12 @@ impl CausalSelfAttention {
         assert_eq!(dim % n_head, 0, "dim must be divisible by n_head");
         let c_attn = Linear::new(layout, &format!("{name}.c_attn"), dim, 3 * dim, true);
         let c_proj = Linear::new(layout, &format!("{name}.c_proj"), dim, dim, true);
-        CausalSelfAttention { c_attn, c_proj, n_head, dim }
+        CausalSelfAttention {
+            c_attn,
+            c_proj,
+            n_head,
+            dim,
+        }
     }
 
     fn head_dim(&self) -> usize {
@@ -65,7 +70,8 @@ impl CausalSelfAttention {
                     let prow = &mut probs[pbase + i * t..pbase + (i + 1) * t];
                     let mut mx = T::from_f64(f64::NEG_INFINITY);
                     for j in 0..=i {
-                        let k = &qkv[(base + j) * w + c + h * hd..(base + j) * w + c + (h + 1) * hd];
+                        let k =
+                            &qkv[(base + j) * w + c + h * hd..(base + j) * w + c + (h + 1) * hd];
                         let dot: T = q.iter().zip(k).map(|(&a, &b)| a * b).sum();
                         prow[j] = dot * scale;
                         mx = mx.max(prow[j]);
@@ -89,7 +95,8 @@ impl CausalSelfAttention {
                             Some(m) => prow[j] * m[pbase + i * t + j],
                             None => prow[j],
                         };
-                        let v = &qkv[(base + j) * w + 2 * c + h * hd..(base + j) * w + 2 * c + (h + 1) * hd];
+                        let v = &qkv[(base + j) * w + 2 * c + h * hd
+                            ..(base + j) * w + 2 * c + (h + 1) * hd];
                         for (o, &vv) in yr.iter_mut().zip(v) {
                             *o += pij * vv;
                         }

@@ -9,12 +9,21 @@ use rand::RngExt;
 pub fn draw_mask<T: Float, R: rand::Rng + ?Sized>(mask: &mut [T], p: f64, rng: &mut R) {
     let keep = T::from_f64(1.0 / (1.0 - p));
     for m in mask {
-        *m = if rng.random::<f64>() < p { T::ZERO } else { keep };
+        *m = if rng.random::<f64>() < p {
+            T::ZERO
+        } else {
+            keep
+        };
     }
 }
 
 /// Draws a mask and applies it: `x <- x * mask`.
-pub fn dropout_forward<T: Float, R: rand::Rng + ?Sized>(x: &mut [T], mask: &mut [T], p: f64, rng: &mut R) {
+pub fn dropout_forward<T: Float, R: rand::Rng + ?Sized>(
+    x: &mut [T],
+    mask: &mut [T],
+    p: f64,
+    rng: &mut R,
+) {
     draw_mask(mask, p, rng);
     apply_mask(x, mask);
 }

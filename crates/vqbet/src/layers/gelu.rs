@@ -20,7 +20,12 @@ pub fn gelu_forward<T: Float>(x: &[T], y: &mut [T]) {
 
 /// `d <- d * gelu'(x)` (in place: `d` holds `dy` on entry and `dx` on exit).
 pub fn gelu_backward<T: Float>(x: &[T], d: &mut [T]) {
-    let (c, a, half, a3) = (T::from_f64(C), T::from_f64(A), T::from_f64(0.5), T::from_f64(3.0 * A));
+    let (c, a, half, a3) = (
+        T::from_f64(C),
+        T::from_f64(A),
+        T::from_f64(0.5),
+        T::from_f64(3.0 * A),
+    );
     for (o, &v) in d.iter_mut().zip(x) {
         let t = (c * (v + a * v * v * v)).tanh();
         let grad = half * (T::ONE + t) + half * v * (T::ONE - t * t) * c * (T::ONE + a3 * v * v);

@@ -36,7 +36,15 @@ impl LayerNorm {
     }
 
     /// `y = xhat * gamma + beta`; saves `xhat` (`rows x dim`) and `rstd` (`rows`).
-    pub fn forward<T: Float>(&self, p: &[T], x: &[T], y: &mut [T], xhat: &mut [T], rstd: &mut [T], rows: usize) {
+    pub fn forward<T: Float>(
+        &self,
+        p: &[T],
+        x: &[T],
+        y: &mut [T],
+        xhat: &mut [T],
+        rstd: &mut [T],
+        rows: usize,
+    ) {
         let d = self.dim;
         let inv_d = T::ONE / T::from_usize(d);
         let eps = T::from_f64(EPS);

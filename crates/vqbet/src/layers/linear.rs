@@ -34,7 +34,13 @@ pub struct Linear {
 
 impl Linear {
     /// Registers `{name}.weight` (`[dout, din]`, weight decay) and `{name}.bias` (`[dout]`, no decay).
-    pub fn new(layout: &mut ParamLayout, name: &str, din: usize, dout: usize, bias: bool) -> Linear {
+    pub fn new(
+        layout: &mut ParamLayout,
+        name: &str,
+        din: usize,
+        dout: usize,
+        bias: bool,
+    ) -> Linear {
         let w = layout.push(format!("{name}.weight"), &[dout, din], true, true);
         let b = bias.then(|| layout.push(format!("{name}.bias"), &[dout], false, false));
         Linear { w, b, din, dout }
@@ -47,7 +53,15 @@ impl Linear {
 
     /// `y[rows x out] = x[rows x in] W + b`.
     pub fn forward<T: Float>(&self, p: &[T], x: &[T], y: &mut [T], rows: usize) {
-        matmul(y, x, self.weight(p), rows, self.din, self.dout, Accum::Replace);
+        matmul(
+            y,
+            x,
+            self.weight(p),
+            rows,
+            self.din,
+            self.dout,
+            Accum::Replace,
+        );
         if let Some(b) = self.b {
             let b = &p[b..b + self.dout];
             for row in y.chunks_exact_mut(self.dout) {
@@ -69,7 +83,15 @@ impl Linear {
         rows: usize,
     ) {
         let (din, dout) = (self.din, self.dout);
-        matmul_tn(&mut g[self.w..self.w + din * dout], x, dy, din, rows, dout, Accum::Add);
+        matmul_tn(
+            &mut g[self.w..self.w + din * dout],
+            x,
+            dy,
+            din,
+            rows,
+            dout,
+            Accum::Add,
+        );
         if let Some(b) = self.b {
             let db = &mut g[b..b + dout];
             for row in dy.chunks_exact(dout) {

@@ -30,7 +30,13 @@ pub struct MlpCache<T> {
 
 impl Mlp {
     /// Registers layers `{name}.{i}` with widths `din, hidden..., dout`.
-    pub fn new(layout: &mut ParamLayout, name: &str, din: usize, hidden: &[usize], dout: usize) -> Mlp {
+    pub fn new(
+        layout: &mut ParamLayout,
+        name: &str,
+        din: usize,
+        hidden: &[usize],
+        dout: usize,
+    ) -> Mlp {
         let mut dims = vec![din];
         dims.extend_from_slice(hidden);
         dims.push(dout);
@@ -54,7 +60,12 @@ impl Mlp {
 
     /// A cache for up to `rows` rows.
     pub fn cache<T: Float>(&self, rows: usize) -> MlpCache<T> {
-        let mut c = MlpCache { hidden: Vec::new(), out: Vec::new(), d_a: Vec::new(), d_b: Vec::new() };
+        let mut c = MlpCache {
+            hidden: Vec::new(),
+            out: Vec::new(),
+            d_a: Vec::new(),
+            d_b: Vec::new(),
+        };
         self.resize_cache(&mut c, rows);
         c
     }
@@ -67,7 +78,12 @@ impl Mlp {
             ensure_len(h, rows * l.dout);
         }
         ensure_len(&mut c.out, rows * self.dout());
-        let widest = self.layers.iter().map(|l| l.dout.max(l.din)).max().unwrap_or(0);
+        let widest = self
+            .layers
+            .iter()
+            .map(|l| l.dout.max(l.din))
+            .max()
+            .unwrap_or(0);
         ensure_len(&mut c.d_a, rows * widest);
         ensure_len(&mut c.d_b, rows * widest);
     }
@@ -77,7 +93,11 @@ impl Mlp {
         let n = self.layers.len();
         for (i, l) in self.layers.iter().enumerate() {
             let (done, rest) = c.hidden.split_at_mut(i);
-            let input: &[T] = if i == 0 { &x[..rows * l.din] } else { &done[i - 1][..rows * l.din] };
+            let input: &[T] = if i == 0 {
+                &x[..rows * l.din]
+            } else {
+                &done[i - 1][..rows * l.din]
+            };
             if i + 1 == n {
                 l.forward(p, input, &mut c.out[..rows * l.dout], rows);
             } else {
@@ -101,12 +121,22 @@ impl Mlp {
         rows: usize,
     ) {
         let n = self.layers.len();
-        let MlpCache { hidden, d_a, d_b, .. } = c;
+        let MlpCache {
+            hidden, d_a, d_b, ..
+        } = c;
         let mut dx = dx;
         for i in (0..n).rev() {
             let l = &self.layers[i];
-            let input: &[T] = if i == 0 { &x[..rows * l.din] } else { &hidden[i - 1][..rows * l.din] };
-            let dy: &[T] = if i + 1 == n { &dout[..rows * l.dout] } else { &d_a[..rows * l.dout] };
+            let input: &[T] = if i == 0 {
+                &x[..rows * l.din]
+            } else {
+                &hidden[i - 1][..rows * l.din]
+            };
+            let dy: &[T] = if i + 1 == n {
+                &dout[..rows * l.dout]
+            } else {
+                &d_a[..rows * l.dout]
+            };
             if i == 0 {
                 l.backward(p, g, input, dy, dx.take(), rows);
             } else {

@@ -34,19 +34,13 @@ use crate::error::{Error, Result};
 use crate::model::VqBet;
 use std::path::{Path, PathBuf};
 
-/// How to run.
-#[derive(Clone, Debug)]
+/// How to run (default: one thread per core, no resume).
+#[derive(Clone, Debug, Default)]
 pub struct TrainOptions {
     /// Worker threads (0 = one per core). Results do not depend on it.
     pub threads: usize,
     /// Continue the run found in the folder (if any) instead of refusing to touch it.
     pub resume: bool,
-}
-
-impl Default for TrainOptions {
-    fn default() -> Self {
-        TrainOptions { threads: 0, resume: false }
-    }
 }
 
 /// Which checkpoint was written.
@@ -155,12 +149,19 @@ pub(crate) struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    pub(crate) fn save_periodic(&mut self, model: &VqBet<f32>, state: &TrainState) -> Result<PathBuf> {
+    pub(crate) fn save_periodic(
+        &mut self,
+        model: &VqBet<f32>,
+        state: &TrainState,
+    ) -> Result<PathBuf> {
         let path = self.rd.periodic(state.phase, state.step);
         checkpoint::save(&path, model, Some(state), &[])?;
         self.rd.write_log(&self.rows)?;
         self.rd.prune(self.cfg.phase2.keep_checkpoints)?;
-        self.observer.on_event(&TrainEvent::CheckpointSaved { path: &path, kind: CheckpointKind::Periodic });
+        self.observer.on_event(&TrainEvent::CheckpointSaved {
+            path: &path,
+            kind: CheckpointKind::Periodic,
+        });
         Ok(path)
     }
 }
@@ -185,22 +186,36 @@ pub fn train(
 ) -> Result<TrainOutcome> {
     let prep = Prepared::new(demos, cfg)?;
     if prep.train.is_empty() {
-        return Err(Error::Data("no training windows (every episode is held out?)".into()));
+        return Err(Error::Data(
+            "no training windows (every episode is held out?)".into(),
+        ));
     }
     let rd = RunDir::new(run_dir);
-    let resume_err = |m: String| Error::Resume { path: run_dir.to_path_buf(), message: m };
+    let resume_err = |m: String| Error::Resume {
+        path: run_dir.to_path_buf(),
+        message: m,
+    };
     let mut rows = Vec::new();
     let mut start: Option<checkpoint::Checkpoint> = None;
     if rd.config().exists() {
         if !opts.resume {
-            return Err(resume_err("the folder already holds a run (config.toml); resume it or choose another folder".into()));
+            return Err(resume_err(
+                "the folder already holds a run (config.toml); resume it or choose another folder"
+                    .into(),
+            ));
         }
         let existing = Params::load(&rd.config())?;
         if &existing != cfg.params() {
-            return Err(resume_err(format!("config differs from the run's config.toml: {}", first_difference(&existing, cfg.params()))));
+            return Err(resume_err(format!(
+                "config differs from the run's config.toml: {}",
+                first_difference(&existing, cfg.params())
+            )));
         }
         if rd.strong().exists() {
-            return Ok(TrainOutcome::Finished { strong: rd.strong(), weak: rd.weak() });
+            return Ok(TrainOutcome::Finished {
+                strong: rd.strong(),
+                weak: rd.weak(),
+            });
         }
         let latest = rd.list_periodic().pop();
         let candidate = match latest {
@@ -212,19 +227,30 @@ pub fn train(
         if let Some(p) = candidate {
             let ck = checkpoint::load(&p)?;
             if ck.model.cfg.params() != cfg.params() {
-                return Err(resume_err(format!("{} was written with another config", p.display())));
+                return Err(resume_err(format!(
+                    "{} was written with another config",
+                    p.display()
+                )));
             }
-            if let Some(t) = &ck.train {
-                if t.data_fingerprint != prep.fingerprint {
-                    return Err(resume_err("the demonstrations differ from the ones the run was trained on".into()));
-                }
+            if ck
+                .train
+                .as_ref()
+                .is_some_and(|t| t.data_fingerprint != prep.fingerprint)
+            {
+                return Err(resume_err(
+                    "the demonstrations differ from the ones the run was trained on".into(),
+                ));
             }
             let (phase, step) = ck.train.as_ref().map_or((2, 0), |t| (t.phase, t.step));
             if rd.csv().exists() {
                 rows = runlog::read_csv(&rd.csv())?;
                 rows.retain(|r| (r.phase, r.step) <= (phase, step));
             }
-            observer.on_event(&TrainEvent::Resumed { path: &p, phase, step });
+            observer.on_event(&TrainEvent::Resumed {
+                path: &p,
+                phase,
+                step,
+            });
             start = Some(ck);
         }
     } else {
@@ -233,12 +259,28 @@ pub fn train(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
-        .map_err(|e| Error::arg("threads", format!("cannot start {} threads: {e}", opts.threads)))?;
-    let mut ctx = Ctx { cfg, prep: &prep, rd: &rd, rows, observer };
+        .map_err(|e| {
+            Error::arg(
+                "threads",
+                format!("cannot start {} threads: {e}", opts.threads),
+            )
+        })?;
+    let mut ctx = Ctx {
+        cfg,
+        prep: &prep,
+        rd: &rd,
+        rows,
+        observer,
+    };
     pool.install(|| -> Result<TrainOutcome> {
         // (model, phase-1 state, phase-2 state, whether phase 1 still has to run)
         let (mut model, p1_state, p2_state, in_phase1) = match start {
-            None => (VqBet::<f32>::random(cfg, prep.stats.clone(), cfg.seed), None, None, true),
+            None => (
+                VqBet::<f32>::random(cfg, prep.stats.clone(), cfg.seed),
+                None,
+                None,
+                true,
+            ),
             Some(ck) => match ck.train {
                 Some(t) if t.phase == 1 => (ck.model, Some(t), None, true),
                 Some(t) => (ck.model, None, Some(t), false),
@@ -251,15 +293,32 @@ pub fn train(
             }
             checkpoint::save(&rd.rvq(), &model, None, &[("role", "rvq".into())])?;
             ctx.rd.write_log(&ctx.rows)?;
-            ctx.observer.on_event(&TrainEvent::CheckpointSaved { path: &rd.rvq(), kind: CheckpointKind::Rvq });
+            ctx.observer.on_event(&TrainEvent::CheckpointSaved {
+                path: &rd.rvq(),
+                kind: CheckpointKind::Rvq,
+            });
         }
         match phase2::run(&mut ctx, &mut model, p2_state)? {
             PhaseEnd::Stopped(p) => Ok(TrainOutcome::Stopped { checkpoint: p }),
             PhaseEnd::Done => {
-                checkpoint::save(&rd.strong(), &model, None, &[("role", "strong".into()), ("phase2_step", cfg.phase2.steps.to_string())])?;
+                checkpoint::save(
+                    &rd.strong(),
+                    &model,
+                    None,
+                    &[
+                        ("role", "strong".into()),
+                        ("phase2_step", cfg.phase2.steps.to_string()),
+                    ],
+                )?;
                 ctx.rd.write_log(&ctx.rows)?;
-                ctx.observer.on_event(&TrainEvent::CheckpointSaved { path: &rd.strong(), kind: CheckpointKind::Strong });
-                Ok(TrainOutcome::Finished { strong: rd.strong(), weak: rd.weak() })
+                ctx.observer.on_event(&TrainEvent::CheckpointSaved {
+                    path: &rd.strong(),
+                    kind: CheckpointKind::Strong,
+                });
+                Ok(TrainOutcome::Finished {
+                    strong: rd.strong(),
+                    weak: rd.weak(),
+                })
             }
         }
     })
@@ -267,7 +326,11 @@ pub fn train(
 
 /// Evenly spaced subset of `0..n` with at most `cap` elements.
 pub(crate) fn spaced(n: usize, cap: usize) -> Vec<usize> {
-    if n <= cap { (0..n).collect() } else { (0..cap).map(|j| j * n / cap).collect() }
+    if n <= cap {
+        (0..n).collect()
+    } else {
+        (0..cap).map(|j| j * n / cap).collect()
+    }
 }
 
 /// Throughput estimate (exponential moving average of step times).
@@ -278,13 +341,20 @@ pub(crate) struct Rate {
 
 impl Rate {
     pub(crate) fn new() -> Rate {
-        Rate { last: std::time::Instant::now(), ema: 0.0 }
+        Rate {
+            last: std::time::Instant::now(),
+            ema: 0.0,
+        }
     }
     pub(crate) fn tick(&mut self) -> f64 {
         let now = std::time::Instant::now();
         let dt = now.duration_since(self.last).as_secs_f64().max(1e-9);
         self.last = now;
-        self.ema = if self.ema == 0.0 { dt } else { 0.9 * self.ema + 0.1 * dt };
+        self.ema = if self.ema == 0.0 {
+            dt
+        } else {
+            0.9 * self.ema + 0.1 * dt
+        };
         1.0 / self.ema
     }
 }

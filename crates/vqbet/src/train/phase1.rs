@@ -40,19 +40,26 @@ fn validate(vq: &VqVae<f32>, ctx: &Ctx<'_>, workers: &mut [Worker]) -> Option<Ph
         return None;
     }
     let cd = ctx.prep.chunk_dim;
-    let idx = spaced(val.len(), ctx.cfg.phase2.val_windows * ctx.cfg.data.obs_window);
+    let idx = spaced(
+        val.len(),
+        ctx.cfg.phase2.val_windows * ctx.cfg.data.obs_window,
+    );
     let shard = ctx.cfg.phase1.shard_size;
     let shards: Vec<&[usize]> = idx.chunks(shard).collect();
     let mut total = Phase1Sums::default();
     for round in shards.chunks(workers.len()) {
-        workers.par_iter_mut().zip(round.par_iter()).for_each(|(w, ids)| {
-            w.chunks.clear();
-            for &i in ids.iter() {
-                let s = val[i] as usize;
-                w.chunks.extend_from_slice(&ctx.prep.chunks[s * cd..(s + 1) * cd]);
-            }
-            w.sums = vq.eval_loss(&w.chunks, ids.len(), &mut w.cache);
-        });
+        workers
+            .par_iter_mut()
+            .zip(round.par_iter())
+            .for_each(|(w, ids)| {
+                w.chunks.clear();
+                for &i in ids.iter() {
+                    let s = val[i] as usize;
+                    w.chunks
+                        .extend_from_slice(&ctx.prep.chunks[s * cd..(s + 1) * cd]);
+                }
+                w.sums = vq.eval_loss(&w.chunks, ids.len(), &mut w.cache);
+            });
         for w in workers.iter().take(round.len()) {
             total.add(&w.sums);
         }
@@ -61,12 +68,22 @@ fn validate(vq: &VqVae<f32>, ctx: &Ctx<'_>, workers: &mut [Worker]) -> Option<Ph
 }
 
 /// Runs phase 1 from `state` (or from scratch) to `phase1.steps`.
-pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<TrainState>) -> Result<PhaseEnd> {
+pub(super) fn run(
+    ctx: &mut Ctx<'_>,
+    model: &mut VqBet<f32>,
+    state: Option<TrainState>,
+) -> Result<PhaseEnd> {
     let (cfg, prep) = (ctx.cfg, ctx.prep);
     let p1 = &cfg.phase1;
     let cd = prep.chunk_dim;
     let n_params = model.vqvae.params.len();
-    let mut adam = Adam::new(vec![true; n_params], p1.betas, p1.eps, p1.weight_decay, WeightDecay::L2);
+    let mut adam = Adam::new(
+        vec![true; n_params],
+        p1.betas,
+        p1.eps,
+        p1.weight_decay,
+        WeightDecay::L2,
+    );
     let start = match state {
         Some(t) => {
             adam.m = t.m;
@@ -76,7 +93,11 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
         }
         None => 0,
     };
-    ctx.observer.on_event(&TrainEvent::PhaseStarted { phase: 1, start_step: start, total_steps: p1.steps });
+    ctx.observer.on_event(&TrainEvent::PhaseStarted {
+        phase: 1,
+        start_step: start,
+        total_steps: p1.steps,
+    });
     let train_steps = &prep.train.steps;
     let batch = p1.batch_size;
     let n_shards = batch.div_ceil(p1.shard_size);
@@ -105,11 +126,21 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
             w.chunks.clear();
             for &i in &idx_ref[lo..hi] {
                 let t = train_steps[i as usize] as usize;
-                w.chunks.extend_from_slice(&prep.chunks[t * cd..(t + 1) * cd]);
+                w.chunks
+                    .extend_from_slice(&prep.chunks[t * cd..(t + 1) * cd]);
             }
             w.grads.fill(0.0);
             w.stats.clear();
-            w.sums = vq.loss_grad(cfg, &w.chunks, hi - lo, batch, &mut w.grads, &mut w.cache, &mut w.stats, None);
+            w.sums = vq.loss_grad(
+                cfg,
+                &w.chunks,
+                hi - lo,
+                batch,
+                &mut w.grads,
+                &mut w.cache,
+                &mut w.stats,
+                None,
+            );
         });
         let parts: Vec<&[f32]> = workers.iter().map(|w| &w.grads[..]).collect();
         reduce_grads(&mut grads, &parts);
@@ -121,7 +152,11 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
         }
         let loss = sums.total(cfg, &model.vqvae.arch);
         if !loss.is_finite() {
-            return Err(Error::Diverged { phase: 1, step: step + 1, message: format!("loss = {loss}") });
+            return Err(Error::Diverged {
+                phase: 1,
+                step: step + 1,
+                message: format!("loss = {loss}"),
+            });
         }
         adam.step(&mut model.vqvae.params, &grads, p1.lr);
         model.vqvae.rvq.ema_update(&stats);
@@ -137,14 +172,18 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
             ..Default::default()
         };
         let checkpoint_due = done % p1.checkpoint_every == 0 || done == p1.steps;
-        if checkpoint_due {
-            if let Some(v) = validate(&model.vqvae, ctx, &mut workers) {
-                row.val_loss = Some(v.total(cfg, &model.vqvae.arch));
-                row.val_l1_px = Some(v.recon_px(&model.vqvae.arch));
-            }
+        if let Some(v) = checkpoint_due
+            .then(|| validate(&model.vqvae, ctx, &mut workers))
+            .flatten()
+        {
+            row.val_loss = Some(v.total(cfg, &model.vqvae.arch));
+            row.val_l1_px = Some(v.recon_px(&model.vqvae.arch));
         }
         let sps = rate.tick();
-        ctx.observer.on_event(&TrainEvent::Step { row: &row, steps_per_sec: sps });
+        ctx.observer.on_event(&TrainEvent::Step {
+            row: &row,
+            steps_per_sec: sps,
+        });
         ctx.rows.push(row);
         if checkpoint_due && done < p1.steps {
             let st = TrainState::from_adam(1, done, &adam, prep.fingerprint);
@@ -153,7 +192,10 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
         if ctx.observer.should_stop() {
             let path = match last_saved {
                 Some((s, ref p)) if s == done => p.clone(),
-                _ => ctx.save_periodic(model, &TrainState::from_adam(1, done, &adam, prep.fingerprint))?,
+                _ => ctx.save_periodic(
+                    model,
+                    &TrainState::from_adam(1, done, &adam, prep.fingerprint),
+                )?,
             };
             return Ok(PhaseEnd::Stopped(path));
         }
@@ -175,6 +217,12 @@ fn report_usage(ctx: &mut Ctx<'_>, vq: &VqVae<f32>) {
         }
         tuples.insert(c.to_vec());
     }
-    let per_layer: Vec<usize> = used.iter().map(|u| u.iter().filter(|&&b| b).count()).collect();
-    ctx.observer.on_event(&TrainEvent::CodebookUsage { codes_used: &per_layer, tuples_used: tuples.len() });
+    let per_layer: Vec<usize> = used
+        .iter()
+        .map(|u| u.iter().filter(|&&b| b).count())
+        .collect();
+    ctx.observer.on_event(&TrainEvent::CodebookUsage {
+        codes_used: &per_layer,
+        tuples_used: tuples.len(),
+    });
 }

@@ -24,13 +24,15 @@ pub(crate) fn all_codes(vq: &VqVae<f32>, prep: &Prepared) -> Vec<u16> {
     let g_n = vq.rvq.layers;
     let block = 1024;
     let mut out = vec![0u16; n * g_n];
-    out.par_chunks_mut(block * g_n).enumerate().for_each(|(b, o)| {
-        let lo = b * block;
-        let rows = o.len() / g_n;
-        let mut c = vq.cache(rows);
-        vq.encode_codes(&prep.chunks[lo * cd..(lo + rows) * cd], rows, &mut c);
-        o.copy_from_slice(&c.codes[..rows * g_n]);
-    });
+    out.par_chunks_mut(block * g_n)
+        .enumerate()
+        .for_each(|(b, o)| {
+            let lo = b * block;
+            let rows = o.len() / g_n;
+            let mut c = vq.cache(rows);
+            vq.encode_codes(&prep.chunks[lo * cd..(lo + rows) * cd], rows, &mut c);
+            o.copy_from_slice(&c.codes[..rows * g_n]);
+        });
     out
 }
 
@@ -46,7 +48,14 @@ struct Worker {
 
 impl Worker {
     /// Gathers the tokens of `windows` (indices into `win`) into the shard inputs.
-    fn gather(&mut self, prep: &Prepared, win: &Windows, windows: impl Iterator<Item = usize>, codes: &[u16], g_n: usize) {
+    fn gather(
+        &mut self,
+        prep: &Prepared,
+        win: &Windows,
+        windows: impl Iterator<Item = usize>,
+        codes: &[u16],
+        g_n: usize,
+    ) {
         let (t, cd) = (win.obs_window, prep.chunk_dim);
         self.obs.clear();
         self.chunks.clear();
@@ -54,15 +63,24 @@ impl Worker {
         for w in windows {
             for &s in &win.tokens[w * t..(w + 1) * t] {
                 let s = s as usize;
-                self.obs.extend_from_slice(&prep.obs_norm[s * OBS_DIM..(s + 1) * OBS_DIM]);
-                self.chunks.extend_from_slice(&prep.chunks[s * cd..(s + 1) * cd]);
+                self.obs
+                    .extend_from_slice(&prep.obs_norm[s * OBS_DIM..(s + 1) * OBS_DIM]);
+                self.chunks
+                    .extend_from_slice(&prep.chunks[s * cd..(s + 1) * cd]);
                 self.codes.extend_from_slice(&codes[s * g_n..(s + 1) * g_n]);
             }
         }
     }
 }
 
-fn validate(cfg: &ValidConfig, model: &VqBet<f32>, prep: &Prepared, codes: &[u16], table: &[f32], workers: &mut [Worker]) -> Option<LossSums> {
+fn validate(
+    cfg: &ValidConfig,
+    model: &VqBet<f32>,
+    prep: &Prepared,
+    codes: &[u16],
+    table: &[f32],
+    workers: &mut [Worker],
+) -> Option<LossSums> {
     let win = &prep.val;
     if win.is_empty() {
         return None;
@@ -74,12 +92,32 @@ fn validate(cfg: &ValidConfig, model: &VqBet<f32>, prep: &Prepared, codes: &[u16
     let shards: Vec<(usize, &[usize])> = idx.chunks(cfg.phase2.shard_size).enumerate().collect();
     let mut total = LossSums::default();
     for round in shards.chunks(workers.len()) {
-        workers.par_iter_mut().zip(round.par_iter()).for_each(|(w, (si, ids))| {
-            w.gather(prep, win, ids.iter().copied(), codes, g_n);
-            let inp = ShardInputs { obs: &w.obs, target_chunks: &w.chunks, target_codes: &w.codes, seqs: ids.len(), t };
-            let mut rng = stream(cfg.seed, Purpose::Validation, *si as u64, 0);
-            w.sums = model.prior.loss_grad(cfg, &model.prior_params, &mut [], &inp, table, total_rows, &mut w.cache, &mut rng, false, false);
-        });
+        workers
+            .par_iter_mut()
+            .zip(round.par_iter())
+            .for_each(|(w, (si, ids))| {
+                w.gather(prep, win, ids.iter().copied(), codes, g_n);
+                let inp = ShardInputs {
+                    obs: &w.obs,
+                    target_chunks: &w.chunks,
+                    target_codes: &w.codes,
+                    seqs: ids.len(),
+                    t,
+                };
+                let mut rng = stream(cfg.seed, Purpose::Validation, *si as u64, 0);
+                w.sums = model.prior.loss_grad(
+                    cfg,
+                    &model.prior_params,
+                    &mut [],
+                    &inp,
+                    table,
+                    total_rows,
+                    &mut w.cache,
+                    &mut rng,
+                    false,
+                    false,
+                );
+            });
         for w in workers.iter().take(round.len()) {
             total.add(&w.sums);
         }
@@ -115,7 +153,13 @@ impl Stepper {
         Stepper {
             workers,
             grads: vec![0.0; n_params],
-            adam: Adam::new(model.prior.layout.decay_mask(), p2.betas, p2.eps, p2.weight_decay, WeightDecay::Decoupled),
+            adam: Adam::new(
+                model.prior.layout.decay_mask(),
+                p2.betas,
+                p2.eps,
+                p2.weight_decay,
+                WeightDecay::Decoupled,
+            ),
             sampler: EpochSampler::new(prep.train.len(), cfg.seed, Purpose::Phase2Batches),
             idx: Vec::with_capacity(p2.batch_size),
         }
@@ -135,18 +179,48 @@ impl Stepper {
         let (t, g_n, cd) = (cfg.data.obs_window, cfg.vqvae.layers, prep.chunk_dim);
         let batch = p2.batch_size;
         self.sampler.batch(step, batch, &mut self.idx);
-        let lr = lr_at(p2.schedule, p2.lr, p2.warmup_steps, p2.min_lr_fraction, step, p2.steps);
+        let lr = lr_at(
+            p2.schedule,
+            p2.lr,
+            p2.warmup_steps,
+            p2.min_lr_fraction,
+            step,
+            p2.steps,
+        );
         {
             let m: &VqBet<f32> = model;
             let idx = &self.idx;
             self.workers.par_iter_mut().enumerate().for_each(|(s, w)| {
                 let lo = s * p2.shard_size;
                 let hi = (lo + p2.shard_size).min(batch);
-                w.gather(prep, &prep.train, idx[lo..hi].iter().map(|&i| i as usize), codes, g_n);
+                w.gather(
+                    prep,
+                    &prep.train,
+                    idx[lo..hi].iter().map(|&i| i as usize),
+                    codes,
+                    g_n,
+                );
                 w.grads.fill(0.0);
-                let inp = ShardInputs { obs: &w.obs, target_chunks: &w.chunks, target_codes: &w.codes, seqs: hi - lo, t };
+                let inp = ShardInputs {
+                    obs: &w.obs,
+                    target_chunks: &w.chunks,
+                    target_codes: &w.codes,
+                    seqs: hi - lo,
+                    t,
+                };
                 let mut rng = stream(cfg.seed, Purpose::Phase2Shard, step as u64, s as u64);
-                w.sums = m.prior.loss_grad(cfg, &m.prior_params, &mut w.grads, &inp, table, batch * t, &mut w.cache, &mut rng, true, true);
+                w.sums = m.prior.loss_grad(
+                    cfg,
+                    &m.prior_params,
+                    &mut w.grads,
+                    &inp,
+                    table,
+                    batch * t,
+                    &mut w.cache,
+                    &mut rng,
+                    true,
+                    true,
+                );
             });
         }
         let parts: Vec<&[f32]> = self.workers.iter().map(|w| &w.grads[..]).collect();
@@ -158,7 +232,11 @@ impl Stepper {
         let loss = sums.total(&cfg.loss, cd);
         let gnorm = clip_grad_norm(&mut self.grads, p2.grad_clip);
         if !loss.is_finite() || !gnorm.is_finite() {
-            return Err(Error::Diverged { phase: 2, step: step + 1, message: format!("loss = {loss}, gradient norm = {gnorm}") });
+            return Err(Error::Diverged {
+                phase: 2,
+                step: step + 1,
+                message: format!("loss = {loss}, gradient norm = {gnorm}"),
+            });
         }
         self.adam.step(&mut model.prior_params, &self.grads, lr);
         Ok((sums, gnorm, lr))
@@ -166,7 +244,11 @@ impl Stepper {
 }
 
 /// Runs phase 2 from `state` (or from step 0) to `phase2.steps`.
-pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<TrainState>) -> Result<PhaseEnd> {
+pub(super) fn run(
+    ctx: &mut Ctx<'_>,
+    model: &mut VqBet<f32>,
+    state: Option<TrainState>,
+) -> Result<PhaseEnd> {
     let (cfg, prep) = (ctx.cfg, ctx.prep);
     let p2 = &cfg.phase2;
     let cd = prep.chunk_dim;
@@ -182,7 +264,11 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
         }
         None => 0,
     };
-    ctx.observer.on_event(&TrainEvent::PhaseStarted { phase: 2, start_step: start, total_steps: p2.steps });
+    ctx.observer.on_event(&TrainEvent::PhaseStarted {
+        phase: 2,
+        start_step: start,
+        total_steps: p2.steps,
+    });
     let mut rate = Rate::new();
     let weak_step = cfg.weak_step();
     let mut last_saved = None;
@@ -201,19 +287,32 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
             grad_norm: Some(gnorm),
             ..Default::default()
         };
-        if done % p2.val_every == 0 || done == p2.steps {
-            if let Some(v) = validate(cfg, model, prep, &codes, &table, &mut stepper.workers) {
-                row.val_loss = Some(v.total(&cfg.loss, cd));
-                row.val_l1_px = Some(v.l1_px(cd));
-            }
+        let val_due = done % p2.val_every == 0 || done == p2.steps;
+        if let Some(v) = val_due
+            .then(|| validate(cfg, model, prep, &codes, &table, &mut stepper.workers))
+            .flatten()
+        {
+            row.val_loss = Some(v.total(&cfg.loss, cd));
+            row.val_l1_px = Some(v.l1_px(cd));
         }
         let sps = rate.tick();
-        ctx.observer.on_event(&TrainEvent::Step { row: &row, steps_per_sec: sps });
+        ctx.observer.on_event(&TrainEvent::Step {
+            row: &row,
+            steps_per_sec: sps,
+        });
         ctx.rows.push(row);
         if done == weak_step {
             let path = ctx.rd.weak();
-            checkpoint::save(&path, model, None, &[("role", "weak".into()), ("phase2_step", done.to_string())])?;
-            ctx.observer.on_event(&TrainEvent::CheckpointSaved { path: &path, kind: CheckpointKind::Weak });
+            checkpoint::save(
+                &path,
+                model,
+                None,
+                &[("role", "weak".into()), ("phase2_step", done.to_string())],
+            )?;
+            ctx.observer.on_event(&TrainEvent::CheckpointSaved {
+                path: &path,
+                kind: CheckpointKind::Weak,
+            });
         }
         if done % p2.checkpoint_every == 0 && done < p2.steps {
             let st = TrainState::from_adam(2, done, &stepper.adam, prep.fingerprint);
@@ -222,7 +321,10 @@ pub(super) fn run(ctx: &mut Ctx<'_>, model: &mut VqBet<f32>, state: Option<Train
         if ctx.observer.should_stop() {
             let path = match last_saved {
                 Some((s, ref p)) if s == done => p.clone(),
-                _ => ctx.save_periodic(model, &TrainState::from_adam(2, done, &stepper.adam, prep.fingerprint))?,
+                _ => ctx.save_periodic(
+                    model,
+                    &TrainState::from_adam(2, done, &stepper.adam, prep.fingerprint),
+                )?,
             };
             return Ok(PhaseEnd::Stopped(path));
         }

@@ -16,7 +16,9 @@ pub struct RunDir {
 impl RunDir {
     /// The run folder `root` (created on first write).
     pub fn new(root: &Path) -> RunDir {
-        RunDir { root: root.to_path_buf() }
+        RunDir {
+            root: root.to_path_buf(),
+        }
     }
     /// The folder.
     pub fn root(&self) -> &Path {
@@ -52,17 +54,27 @@ impl RunDir {
     }
     /// Periodic checkpoint after `step` steps of `phase`.
     pub fn periodic(&self, phase: u8, step: usize) -> PathBuf {
-        self.checkpoints().join(format!("phase{phase}-step{step:07}.safetensors"))
+        self.checkpoints()
+            .join(format!("phase{phase}-step{step:07}.safetensors"))
     }
 
     /// Periodic checkpoints on disk, sorted by `(phase, step)`.
     pub fn list_periodic(&self) -> Vec<(u8, usize, PathBuf)> {
         let mut out = Vec::new();
-        let Ok(rd) = std::fs::read_dir(self.checkpoints()) else { return out };
+        let Ok(rd) = std::fs::read_dir(self.checkpoints()) else {
+            return out;
+        };
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().to_string();
-            let Some(rest) = name.strip_prefix("phase").and_then(|r| r.strip_suffix(".safetensors")) else { continue };
-            let Some((p, s)) = rest.split_once("-step") else { continue };
+            let Some(rest) = name
+                .strip_prefix("phase")
+                .and_then(|r| r.strip_suffix(".safetensors"))
+            else {
+                continue;
+            };
+            let Some((p, s)) = rest.split_once("-step") else {
+                continue;
+            };
             if let (Ok(p), Ok(s)) = (p.parse::<u8>(), s.parse::<usize>()) {
                 out.push((p, s, e.path()));
             }

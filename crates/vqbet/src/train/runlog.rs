@@ -37,8 +37,7 @@ pub struct LogRow {
     pub val_l1_px: Option<f64>,
 }
 
-const HEADER: &str =
-    "phase,step,lr,loss,recon_px,commitment,focal_primary,focal_secondary,offset_l1_px,grad_norm,val_loss,val_l1_px";
+const HEADER: &str = "phase,step,lr,loss,recon_px,commitment,focal_primary,focal_secondary,offset_l1_px,grad_norm,val_loss,val_l1_px";
 
 fn opt(v: Option<f64>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
@@ -68,7 +67,13 @@ impl LogRow {
         if f.len() != 12 {
             return None;
         }
-        let o = |s: &str| -> Option<Option<f64>> { if s.is_empty() { Some(None) } else { s.parse().ok().map(Some) } };
+        let o = |s: &str| -> Option<Option<f64>> {
+            if s.is_empty() {
+                Some(None)
+            } else {
+                s.parse().ok().map(Some)
+            }
+        };
         Some(LogRow {
             phase: f[0].parse().ok()?,
             step: f[1].parse().ok()?,
@@ -103,7 +108,10 @@ pub fn read_csv(path: &Path) -> Result<Vec<LogRow>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io("reading", path, e))?;
     let mut lines = text.lines();
     if lines.next() != Some(HEADER) {
-        return Err(Error::Resume { path: path.to_path_buf(), message: "loss.csv has an unexpected header".into() });
+        return Err(Error::Resume {
+            path: path.to_path_buf(),
+            message: "loss.csv has an unexpected header".into(),
+        });
     }
     lines
         .enumerate()
@@ -128,16 +136,31 @@ pub fn to_svg(rows: &[LogRow]) -> String {
         let x0 = panel * w / 2.0 + pad;
         let pw = w / 2.0 - 1.5 * pad;
         let ph = h - 2.0 * pad;
-        let pts: Vec<&LogRow> = rows.iter().filter(|r| r.phase == phase && r.loss > 0.0).collect();
-        let title = if phase == 1 { "phase 1: RVQ loss" } else { "phase 2: GPT loss (train, validation dots)" };
+        let pts: Vec<&LogRow> = rows
+            .iter()
+            .filter(|r| r.phase == phase && r.loss > 0.0)
+            .collect();
+        let title = if phase == 1 {
+            "phase 1: RVQ loss"
+        } else {
+            "phase 2: GPT loss (train, validation dots)"
+        };
         let _ = write!(s, r#"<text x="{x0}" y="{}">{title}</text>"#, pad - 12.0);
-        let _ = write!(s, r##"<rect x="{x0}" y="{pad}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>"##);
+        let _ = write!(
+            s,
+            r##"<rect x="{x0}" y="{pad}" width="{pw}" height="{ph}" fill="none" stroke="#999"/>"##
+        );
         if pts.is_empty() {
             continue;
         }
         let max_step = pts.iter().map(|r| r.step).max().unwrap_or(1).max(1) as f64;
-        let vals = pts.iter().map(|r| r.loss).chain(pts.iter().filter_map(|r| r.val_loss.filter(|v| *v > 0.0)));
-        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.ln()), b.max(v.ln())));
+        let vals = pts
+            .iter()
+            .map(|r| r.loss)
+            .chain(pts.iter().filter_map(|r| r.val_loss.filter(|v| *v > 0.0)));
+        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v.ln()), b.max(v.ln()))
+        });
         let span = (hi - lo).max(1e-9);
         let px = |step: usize| x0 + pw * step as f64 / max_step;
         let py = |v: f64| pad + ph * (1.0 - (v.ln() - lo) / span);
@@ -148,13 +171,38 @@ pub fn to_svg(rows: &[LogRow]) -> String {
             let mean = c.iter().map(|r| r.loss).sum::<f64>() / c.len() as f64;
             let _ = write!(poly, "{:.1},{:.1} ", px(c[c.len() - 1].step), py(mean));
         }
-        let _ = write!(s, r##"<polyline fill="none" stroke="#1f77b4" stroke-width="1" points="{poly}"/>"##);
+        let _ = write!(
+            s,
+            r##"<polyline fill="none" stroke="#1f77b4" stroke-width="1" points="{poly}"/>"##
+        );
         for r in pts.iter().filter(|r| r.val_loss.is_some_and(|v| v > 0.0)) {
-            let _ = write!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="3" fill="#d62728"/>"##, px(r.step), py(r.val_loss.unwrap_or(1.0)));
+            let _ = write!(
+                s,
+                r##"<circle cx="{:.1}" cy="{:.1}" r="3" fill="#d62728"/>"##,
+                px(r.step),
+                py(r.val_loss.unwrap_or(1.0))
+            );
         }
-        let _ = write!(s, r#"<text x="{x0}" y="{}">{:.3e}</text>"#, pad + ph + 16.0, lo.exp());
-        let _ = write!(s, r#"<text x="{}" y="{}" text-anchor="end">step {}</text>"#, x0 + pw, pad + ph + 16.0, max_step);
-        let _ = write!(s, r#"<text x="{}" y="{}">{:.3e}</text>"#, x0 + 4.0, pad + 14.0, hi.exp());
+        let _ = write!(
+            s,
+            r#"<text x="{x0}" y="{}">{:.3e}</text>"#,
+            pad + ph + 16.0,
+            lo.exp()
+        );
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="end">step {}</text>"#,
+            x0 + pw,
+            pad + ph + 16.0,
+            max_step
+        );
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}">{:.3e}</text>"#,
+            x0 + 4.0,
+            pad + 14.0,
+            hi.exp()
+        );
     }
     s.push_str("</svg>\n");
     s
@@ -167,11 +215,32 @@ mod tests {
     #[test]
     fn csv_round_trips_exactly() {
         let rows = vec![
-            LogRow { phase: 1, step: 1, lr: 1e-3, loss: 0.123456789012345, recon_px: Some(12.5), commitment: Some(3e-7), ..Default::default() },
-            LogRow { phase: 2, step: 7, lr: 2.9e-4, loss: 1.0 / 3.0, focal_primary: Some(0.1), grad_norm: Some(4.2), val_loss: Some(0.5), ..Default::default() },
+            LogRow {
+                phase: 1,
+                step: 1,
+                lr: 1e-3,
+                loss: 0.123456789012345,
+                recon_px: Some(12.5),
+                commitment: Some(3e-7),
+                ..Default::default()
+            },
+            LogRow {
+                phase: 2,
+                step: 7,
+                lr: 2.9e-4,
+                loss: 1.0 / 3.0,
+                focal_primary: Some(0.1),
+                grad_norm: Some(4.2),
+                val_loss: Some(0.5),
+                ..Default::default()
+            },
         ];
         let text = to_csv(&rows);
-        let parsed: Vec<LogRow> = text.lines().skip(1).map(|l| LogRow::parse(l).unwrap()).collect();
+        let parsed: Vec<LogRow> = text
+            .lines()
+            .skip(1)
+            .map(|l| LogRow::parse(l).unwrap())
+            .collect();
         assert_eq!(parsed, rows);
         assert_eq!(to_csv(&parsed), text);
         assert!(to_svg(&rows).contains("<polyline"));
