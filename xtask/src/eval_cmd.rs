@@ -68,19 +68,16 @@ pub struct EvalArgs {
     threads: Option<usize>,
 }
 
-fn spec(a: &EvalArgs) -> Result<SelectorSpec> {
-    Ok(match a.selector.as_str() {
+/// The selector named `name` with the swept hyper-parameters `s`, `bins`, `window`.
+pub fn selector_spec(name: &str, s: f64, bins: usize, window: usize) -> Result<SelectorSpec> {
+    Ok(match name {
         "random" => SelectorSpec::Random,
         "coherence" => SelectorSpec::Coherence,
         "contrast" => SelectorSpec::Contrast,
         "bid" => SelectorSpec::Bid,
         "bid-reference" => SelectorSpec::BidReference,
-        "tv-bid" => SelectorSpec::TvBid { s: a.s, bins: a.bins },
-        "sw-bid" => SelectorSpec::SwBid {
-            s: a.s,
-            bins: a.bins,
-            window: a.window,
-        },
+        "tv-bid" => SelectorSpec::TvBid { s, bins },
+        "sw-bid" => SelectorSpec::SwBid { s, bins, window },
         other => bail!(
             "--selector {other:?} is not one of random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference"
         ),
@@ -92,7 +89,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be >= 1");
     }
-    let selector = spec(&a)?;
+    let selector = selector_spec(&a.selector, a.s, a.bins, a.window)?;
     let config = RunConfig {
         ah: a.ah,
         noise: a.noise,

@@ -1,15 +1,97 @@
-//! `cargo xtask policy`: policy server.
+//! `cargo xtask policy serve`: drive a VQ-BeT checkpoint and a selector over JSON lines on stdin/stdout.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result};
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+use eval::grid::RunConfig;
+use eval::policy::VqBetPolicy;
+use eval::serve::{ServeParams, Server};
 
 /// `policy` subcommands.
 #[derive(clap::Subcommand)]
 pub enum PolicyCmd {
-    /// Serve a checkpoint over JSON lines.
-    Serve,
+    /// Serve a checkpoint: one JSON request per stdin line, one JSON response per stdout line.
+    #[command(long_about = "Serve a checkpoint over JSON lines, e.g. to drive it from Python inside gym-pusht.\n\n\
+Request: {\"session\": \"env0\", \"obs\": [[20 numbers] x 5], \"reset\": false, \"mode\": \"select\"|\"samples\", \"prior\": [[x,y] x (PH-AH)] | null}\n\
+  obs: the observation window, oldest first (9 block keypoints x,y then agent x,y, pixels); session defaults to \"default\";\n\
+  reset starts a new episode in the session; prior overrides the session's own (its last chosen chunk shifted by AH).\n\
+Response: {\"chunk\": [[x,y] x PH], \"chosen\": i, \"sigma\": f, \"tvd\": f|null} (select) or {\"chunks\": [...]} (samples);\n\
+  a bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server.")]
+    Serve(ServeArgs),
+}
+
+/// Arguments of `policy serve`.
+#[derive(clap::Args)]
+pub struct ServeArgs {
+    /// Strong policy checkpoint.
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Weak policy checkpoint (default: weak.safetensors beside --checkpoint; needed by BID selectors).
+    #[arg(long)]
+    weak: Option<PathBuf>,
+    /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference.
+    #[arg(long, default_value = "tv-bid")]
+    selector: String,
+    /// Action horizon the caller executes per decision (sets the prior shift).
+    #[arg(long, default_value_t = 1)]
+    ah: usize,
+    /// Samples per decision.
+    #[arg(long, default_value_t = 20)]
+    samples: usize,
+    /// Sampling temperature.
+    #[arg(long, default_value_t = 0.5)]
+    temperature: f32,
+    /// TV-BID / SW-BID sharpness s.
+    #[arg(long, default_value_t = 1.0)]
+    s: f64,
+    /// Histogram bins per axis b.
+    #[arg(long, default_value_t = 12)]
+    bins: usize,
+    /// Sliding window CQ.
+    #[arg(long, default_value_t = 4)]
+    window: usize,
+    /// Seed of the sessions' random streams.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
 /// Runs a `policy` subcommand.
-pub fn run(_c: PolicyCmd) -> Result<()> {
-    bail!("`policy serve` is not implemented yet (issue 6)")
+pub fn run(c: PolicyCmd) -> Result<()> {
+    let PolicyCmd::Serve(a) = c;
+    let selector = crate::eval_cmd::selector_spec(&a.selector, a.s, a.bins, a.window)?;
+    let strong = VqBetPolicy::load(&a.checkpoint).context("--checkpoint")?;
+    let weak = if selector.needs_weak() {
+        let p = a.weak.clone().unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
+        VqBetPolicy::load(&p).context("--weak")?
+    } else {
+        strong.clone()
+    };
+    let params = ServeParams {
+        config: RunConfig {
+            ah: a.ah,
+            noise: 0.0,
+            selector,
+        },
+        selector: bid::Params::default(),
+        n_samples: a.samples,
+        temperature: a.temperature,
+        seed: a.seed,
+    };
+    let mut server = Server::new(params, strong, weak)?;
+    let stdin = std::io::stdin();
+    let mut out = std::io::stdout().lock();
+    for line in stdin.lock().lines() {
+        let line = line.context("reading stdin")?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let resp = server.handle_line(&line);
+        let text = serde_json::to_string(&resp)?;
+        if writeln!(out, "{text}").and_then(|()| out.flush()).is_err() {
+            // The client went away.
+            break;
+        }
+    }
+    Ok(())
 }

@@ -3,6 +3,8 @@
 //! Rollouts with any action horizon and selector, action-noise injection ([`noise`]), per-episode metrics
 //! and per-decision traces, a resumable results store ([`store`]), sweeps over the paper's grid, summary
 //! statistics ([`stats`]), and the tables, figures and reports of the reproduction.
+//!
+#![doc = include_str!("../README.md")]
 
 pub mod assemble;
 pub mod bridge;
@@ -10,6 +12,7 @@ pub mod claims;
 pub mod error;
 pub mod figures;
 pub mod grid;
+pub mod media;
 pub mod noise;
 pub mod paper;
 pub mod pipeline;
@@ -18,6 +21,7 @@ pub mod report;
 pub mod results;
 pub mod rng;
 pub mod rollout;
+pub mod serve;
 pub mod stats;
 pub mod store;
 pub mod sweep;

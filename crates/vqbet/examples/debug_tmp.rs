@@ -1,24 +1,10 @@
 //! temp
-use vqbet::train::*;
-struct P(std::time::Instant);
-impl TrainObserver for P {
-    fn on_event(&mut self, e: &TrainEvent<'_>) {
-        match e {
-            TrainEvent::Step { row, steps_per_sec } if row.step % 250 == 0 => println!("{:.1}s phase {} step {} loss {:.4} px {:?} val {:?} {:.1} steps/s", self.0.elapsed().as_secs_f64(), row.phase, row.step, row.loss, row.recon_px.or(row.offset_l1_px), row.val_l1_px, steps_per_sec),
-            TrainEvent::CodebookUsage { codes_used, tuples_used } => println!("codes {codes_used:?} tuples {tuples_used}"),
-            _ => {}
-        }
-    }
-}
 fn main() {
-    let steps2: usize = std::env::args().nth(1).map(|s| s.parse().unwrap()).unwrap_or(500);
-    let mut p = vqbet::Params::cpu();
-    p.phase2.steps = steps2;
-    let cfg = p.check().unwrap();
-    let demos = vqbet::synthetic::toy_demonstrations(200, 93, 1);
-    let d = std::path::PathBuf::from("/tmp/vqbet-cpu-timing");
-    let _ = std::fs::remove_dir_all(&d);
-    let t0 = std::time::Instant::now();
-    let out = train(&cfg, &demos, &d, &TrainOptions { threads: 2, resume: false }, &mut P(t0)).unwrap();
-    println!("{:?} in {:.1} s", out, t0.elapsed().as_secs_f64());
+    let preset = std::env::args().nth(1).unwrap_or("official".into());
+    let threads: usize = std::env::args().nth(2).map(|s| s.parse().unwrap()).unwrap_or(1);
+    let n: usize = std::env::args().nth(3).map(|s| s.parse().unwrap()).unwrap_or(6);
+    let cfg = vqbet::Params::preset(&preset).unwrap().check().unwrap();
+    let mut tb = vqbet::bench::TrainStepBench::new(&cfg, threads).unwrap();
+    let t = tb.times(1, n).unwrap();
+    println!("{preset} threads {threads}: median {:.1} min {:.1}", vqbet::bench::median(&t), t.iter().cloned().fold(1e9, f64::min));
 }

@@ -210,7 +210,8 @@ pub struct Phase2Params {
     pub val_windows: usize,
     /// The weak policy (BID forward contrast) is the checkpoint after this fraction of the steps.
     pub weak_fraction: f64,
-    /// Periodic checkpoints kept on disk (older ones are deleted; strong/weak are always kept).
+    /// Periodic checkpoints kept on disk, both phases together (older ones are deleted; `rvq`, `weak` and
+    /// `strong` are always kept).
     pub keep_checkpoints: usize,
 }
 

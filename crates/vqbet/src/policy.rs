@@ -138,6 +138,10 @@ impl Policy {
 
     /// Samples `n` chunks for each observation window (raw pixels, oldest first) at temperature
     /// `temperature`, drawing from `rng` in the order window, sample, residual layer.
+    ///
+    /// Windows are built as in training: at the start of an episode, repeat the first observation to
+    /// fill the window. Chunk `k` of a sample is the action for the step of the window's last
+    /// observation plus `k`.
     pub fn sample<const W: usize, R: rand::Rng + ?Sized>(
         &mut self,
         obs_windows: &[[[f32; OBS_DIM]; W]],

@@ -552,7 +552,9 @@ impl Space {
             }
         }
 
-        // 7. Sequential impulses.
+        // 7. Sequential impulses. The block's velocities live in locals during the iterations
+        // (same operations and order as Chipmunk; only kept in registers).
+        let (mut v, mut w, mut v_bias, mut w_bias) = (b.v, b.w, b.v_bias, b.w_bias);
         let mut n_points = 0u32;
         for _ in 0..ITERATIONS {
             for &pair in &self.active[..self.n_active] {
@@ -561,8 +563,8 @@ impl Space {
                 let va = if pair < 2 { agent_v } else { [0.0; 2] };
                 let n = arb.n;
                 for con in &mut arb.contacts[..arb.count] {
-                    let vb2 = add(b.v_bias, scale(perp(con.r2), b.w_bias));
-                    let vr = sub(add(b.v, scale(perp(con.r2), b.w)), va);
+                    let vb2 = add(v_bias, scale(perp(con.r2), w_bias));
+                    let vr = sub(add(v, scale(perp(con.r2), w)), va);
                     let vbn = dot(vb2, n);
                     let vrn = dot(vr, n);
                     let jbn = (con.bias - vbn) * con.n_mass;
@@ -572,14 +574,15 @@ impl Space {
                     let jn_old = con.jn_acc;
                     con.jn_acc = fmax(jn_old + jn, 0.0);
                     let jb = scale(n, con.j_bias - jbn_old);
-                    b.v_bias = add(b.v_bias, scale(jb, m_inv));
-                    b.w_bias += i_inv * cross(con.r2, jb);
+                    v_bias = add(v_bias, scale(jb, m_inv));
+                    w_bias += i_inv * cross(con.r2, jb);
                     let j = scale(n, con.jn_acc - jn_old);
-                    b.v = add(b.v, scale(j, m_inv));
-                    b.w += i_inv * cross(con.r2, j);
+                    v = add(v, scale(j, m_inv));
+                    w += i_inv * cross(con.r2, j);
                 }
             }
         }
+        (b.v, b.w, b.v_bias, b.w_bias) = (v, w, v_bias, w_bias);
         for &pair in &self.active[..self.n_active] {
             let pair = pair as usize;
             let arb = &self.arbiters[pair];
