@@ -15,11 +15,13 @@ use crate::progress::bar;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
-#[command(long_about = "Evaluate a checkpoint on Push-T: episodes start from the diffusion_policy legacy \
+#[command(
+    long_about = "Evaluate a checkpoint on Push-T: episodes start from the diffusion_policy legacy \
 reset with seeds --seed-start + i; at every decision (each --ah steps) the policy draws --samples chunks \
 (and the weak policy as many, for selectors that use it) and the selector picks one. Success = coverage \
 > 0.95 within 300 steps. A progress bar goes to stderr; the last line on stdout is one JSON object \
-{\"success_rate\", \"mean_max_coverage\", \"mean_steps\", \"episodes\", \"successes\", ...}.")]
+{\"success_rate\", \"mean_max_coverage\", \"mean_steps\", \"episodes\", \"successes\", ...}."
+)]
 pub struct EvalArgs {
     /// Strong policy checkpoint (safetensors).
     #[arg(long)]
@@ -115,7 +117,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
             .weak
             .clone()
             .unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
-        VqBetPolicy::load(&path).with_context(|| format!("--weak (selector {} needs a weak policy)", a.selector))?
+        VqBetPolicy::load(&path)
+            .with_context(|| format!("--weak (selector {} needs a weak policy)", a.selector))?
     } else {
         strong.clone()
     };
@@ -138,7 +141,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
             &weak,
             &EnvParams::default(),
             &|r| {
-                let w = wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
+                let w =
+                    wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                 pb.set_message(format!("success {:.1} %", 100.0 * w as f64 / d as f64));
                 pb.inc(1);
@@ -148,7 +152,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
     pb.finish_and_clear();
     let n = results.len() as f64;
     let successes = results.iter().filter(|r| r.success).count();
-    let mean = |f: &dyn Fn(&eval::results::EpisodeResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+    let mean =
+        |f: &dyn Fn(&eval::results::EpisodeResult) -> f64| results.iter().map(f).sum::<f64>() / n;
     let tvds: Vec<f64> = results.iter().filter_map(|r| r.mean_tvd).collect();
     print_json(&serde_json::json!({
         "success_rate": successes as f64 / n,

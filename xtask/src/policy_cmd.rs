@@ -12,12 +12,14 @@ use eval::serve::{ServeParams, Server};
 #[derive(clap::Subcommand)]
 pub enum PolicyCmd {
     /// Serve a checkpoint: one JSON request per stdin line, one JSON response per stdout line.
-    #[command(long_about = "Serve a checkpoint over JSON lines, e.g. to drive it from Python inside gym-pusht.\n\n\
+    #[command(
+        long_about = "Serve a checkpoint over JSON lines, e.g. to drive it from Python inside gym-pusht.\n\n\
 Request: {\"session\": \"env0\", \"obs\": [[20 numbers] x 5], \"reset\": false, \"mode\": \"select\"|\"samples\", \"prior\": [[x,y] x (PH-AH)] | null}\n\
   obs: the observation window, oldest first (9 block keypoints x,y then agent x,y, pixels); session defaults to \"default\";\n\
   reset starts a new episode in the session; prior overrides the session's own (its last chosen chunk shifted by AH).\n\
 Response: {\"chunk\": [[x,y] x PH], \"chosen\": i, \"sigma\": f, \"tvd\": f|null} (select) or {\"chunks\": [...]} (samples);\n\
-  a bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server.")]
+  a bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server."
+    )]
     Serve(ServeArgs),
 }
 
@@ -62,7 +64,10 @@ pub fn run(c: PolicyCmd) -> Result<()> {
     let selector = crate::eval_cmd::selector_spec(&a.selector, a.s, a.bins, a.window)?;
     let strong = VqBetPolicy::load(&a.checkpoint).context("--checkpoint")?;
     let weak = if selector.needs_weak() {
-        let p = a.weak.clone().unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
+        let p = a
+            .weak
+            .clone()
+            .unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
         VqBetPolicy::load(&p).context("--weak")?
     } else {
         strong.clone()

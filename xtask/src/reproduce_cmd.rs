@@ -28,12 +28,14 @@ pub enum Stage {
 
 /// Arguments of `reproduce-table1`.
 #[derive(clap::Args)]
-#[command(long_about = "Reproduce the paper's Tables 1-2 and Figures 1-2 end to end: expert demonstrations \
+#[command(
+    long_about = "Reproduce the paper's Tables 1-2 and Figures 1-2 end to end: expert demonstrations \
 (data/), VQ-BeT strong + weak checkpoints (runs/), the sweep over AH x noise x selectors x seeds \
 (results/<preset>-<hash>/store.jsonl, resumable: rerun to continue), then report.md, report.html, figures \
 and CSV/JSON. Each artifact is cached by a hash of the configuration it depends on. The `quick` preset \
 (default) takes a few minutes and its numbers are not meaningful; `paper` is the full protocol. \
-Ctrl-C stops at the next safe point; nothing finished is lost.")]
+Ctrl-C stops at the next safe point; nothing finished is lost."
+)]
 pub struct ReproduceArgs {
     /// Built-in preset: quick or paper.
     #[arg(long, default_value = "quick")]
@@ -60,9 +62,11 @@ pub struct ReproduceArgs {
 
 /// Arguments of `merge`.
 #[derive(clap::Args)]
-#[command(long_about = "Merge results stores of sweep shards into one store (identical duplicates are kept \
+#[command(
+    long_about = "Merge results stores of sweep shards into one store (identical duplicates are kept \
 once; conflicting records are an error). Then rerun `reproduce-table1` with the same configuration to \
-build the report from the merged store.")]
+build the report from the merged store."
+)]
 pub struct MergeArgs {
     /// Output store (created or extended), e.g. results/paper-<hash>/store.jsonl.
     #[arg(long)]
@@ -83,8 +87,10 @@ pub fn merge(a: MergeArgs) -> Result<()> {
 fn load(a: &ReproduceArgs) -> Result<ReproduceConfig> {
     match &a.config {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading --config {}", p.display()))?;
-            ReproduceConfig::from_toml_str(&text).with_context(|| format!("--config {}", p.display()))
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading --config {}", p.display()))?;
+            ReproduceConfig::from_toml_str(&text)
+                .with_context(|| format!("--config {}", p.display()))
         }
         None => Ok(ReproduceConfig::preset(&a.preset)?),
     }
@@ -98,7 +104,12 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         print!("{}", cfg.to_toml());
         return Ok(());
     }
-    let shard = a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::ALL);
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::ALL);
     let paths = cfg.paths(&a.root);
     let stop = crate::interrupt::flag();
     rayon::ThreadPoolBuilder::new()
@@ -122,8 +133,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     // Stage 2: training.
     let redo_train = redo_demos || force(Stage::Train);
-    if redo_train && paths.run_dir.exists() && (force(Stage::Train) || redo_demos) && paths.strong().exists() {
-        std::fs::remove_dir_all(&paths.run_dir).with_context(|| format!("removing {}", paths.run_dir.display()))?;
+    if redo_train
+        && paths.run_dir.exists()
+        && (force(Stage::Train) || redo_demos)
+        && paths.strong().exists()
+    {
+        std::fs::remove_dir_all(&paths.run_dir)
+            .with_context(|| format!("removing {}", paths.run_dir.display()))?;
     }
     if paths.strong().exists() && paths.weak().exists() {
         eprintln!("[2/4] training: cached {}", paths.run_dir.display());
@@ -139,9 +155,15 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         };
         let t = Instant::now();
         match vqbet::train::train(&vcfg, &demos, &paths.run_dir, &opts, &mut obs)? {
-            TrainOutcome::Finished { .. } => eprintln!("      trained in {:.1} min", t.elapsed().as_secs_f64() / 60.0),
+            TrainOutcome::Finished { .. } => eprintln!(
+                "      trained in {:.1} min",
+                t.elapsed().as_secs_f64() / 60.0
+            ),
             TrainOutcome::Stopped { checkpoint } => {
-                bail!("interrupted during training; rerun to resume from {}", checkpoint.display())
+                bail!(
+                    "interrupted during training; rerun to resume from {}",
+                    checkpoint.display()
+                )
             }
         }
     }
@@ -150,19 +172,30 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let store_path = if shard == Shard::ALL {
         paths.store()
     } else {
-        paths.results.join(format!("store-shard{}of{}.jsonl", shard.index, shard.count))
+        paths
+            .results
+            .join(format!("store-shard{}of{}.jsonl", shard.index, shard.count))
     };
     if (redo_train || force(Stage::Sweep)) && store_path.exists() {
-        std::fs::remove_file(&store_path).with_context(|| format!("removing {}", store_path.display()))?;
+        std::fs::remove_file(&store_path)
+            .with_context(|| format!("removing {}", store_path.display()))?;
     }
     let strong = VqBetPolicy::load(&paths.strong())?;
     let weak = VqBetPolicy::load(&paths.weak())?;
     let mut store: Store<UnitRecord> = Store::open(&store_path)?;
     if store.recovered_bytes() > 0 {
-        eprintln!("      dropped a torn last record ({} bytes) left by an interrupted run", store.recovered_bytes());
+        eprintln!(
+            "      dropped a torn last record ({} bytes) left by an interrupted run",
+            store.recovered_bytes()
+        );
     }
     let units = shard.select(&cfg.sweep.grid.units(cfg.sweep.episodes, cfg.sweep.block));
-    eprintln!("[3/4] sweep: {} units ({} done) → {}", units.len(), units.iter().filter(|u| store.contains(&u.key())).count(), store_path.display());
+    eprintln!(
+        "[3/4] sweep: {} units ({} done) → {}",
+        units.len(),
+        units.iter().filter(|u| store.contains(&u.key())).count(),
+        store_path.display()
+    );
     let pb = bar(units.len() as u64, "sweep");
     let t = Instant::now();
     let progress = eval::sweep::run_sweep(
@@ -177,11 +210,23 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     )?;
     pb.finish_and_clear();
     if progress.done < progress.total {
-        bail!("interrupted after {}/{} units; rerun the same command to continue", progress.done, progress.total);
+        bail!(
+            "interrupted after {}/{} units; rerun the same command to continue",
+            progress.done,
+            progress.total
+        );
     }
-    eprintln!("      sweep done in {:.1} min", t.elapsed().as_secs_f64() / 60.0);
+    eprintln!(
+        "      sweep done in {:.1} min",
+        t.elapsed().as_secs_f64() / 60.0
+    );
     if shard != Shard::ALL {
-        eprintln!("shard {}/{} done: merge the shard stores into {} with `cargo xtask merge`, then rerun without --shard", shard.index, shard.count, paths.store().display());
+        eprintln!(
+            "shard {}/{} done: merge the shard stores into {} with `cargo xtask merge`, then rerun without --shard",
+            shard.index,
+            shard.count,
+            paths.store().display()
+        );
         return Ok(());
     }
 
@@ -225,12 +270,21 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         version: format!("tv-bid {} (git {})", env!("CARGO_PKG_VERSION"), git_rev()),
     };
     let files = eval::report::write(&input, &paths.results)?;
-    let tables = serde_json::json!({"table1": asm.table1, "table2": asm.table2, "claims": asm.claims});
-    crate::io::write_atomic(&paths.results.join("tables.json"), serde_json::to_string_pretty(&tables)?.as_bytes())?;
+    let tables =
+        serde_json::json!({"table1": asm.table1, "table2": asm.table2, "claims": asm.claims});
+    crate::io::write_atomic(
+        &paths.results.join("tables.json"),
+        serde_json::to_string_pretty(&tables)?.as_bytes(),
+    )?;
     println!("## Table 1: success rate (%)\n\n{}", asm.table1_md);
     println!("## Table 2\n\n{}", asm.table2_md);
     for c in &asm.claims {
-        println!("- {} — {} ({})", c.statement, c.verdict.as_str(), c.evidence);
+        println!(
+            "- {} — {} ({})",
+            c.statement,
+            c.verdict.as_str(),
+            c.evidence
+        );
     }
     eprintln!(
         "report: {} and {} (total {:.1} min)",
@@ -263,20 +317,36 @@ fn gifs(
     let ah = cfg.sweep.grid.ah[0];
     let best_tv = sums
         .iter()
-        .filter(|s| s.config.ah == ah && s.config.noise == noise && s.config.selector.name() == "tv-bid")
+        .filter(|s| {
+            s.config.ah == ah && s.config.noise == noise && s.config.selector.name() == "tv-bid"
+        })
         .max_by(|a, b| a.success_mean.total_cmp(&b.success_mean))
         .map(|s| s.config.selector);
     let mut picks = vec![SelectorSpec::Random];
     picks.extend(best_tv);
     let mut out = Vec::new();
     for sel in picks.into_iter().take(cfg.report.gifs) {
-        let config = RunConfig { ah, noise, selector: sel };
+        let config = RunConfig {
+            ah,
+            noise,
+            selector: sel,
+        };
         let rollout = eval::sweep::rollout_for(&config, &cfg.sweep);
         let mut env = PushTEnv::new(EnvParams::default())?;
         let mut selector = eval::sweep::build_selector(&config, &cfg.sweep.selector)?;
         let (mut s, mut w) = (strong.clone(), weak.clone());
         let mut rec = Recording::default();
-        let r = run_episode(&mut env, &mut s, Some(&mut w), selector.as_mut(), &rollout, 0, 0, &mut Scratch::default(), Some(&mut rec))?;
+        let r = run_episode(
+            &mut env,
+            &mut s,
+            Some(&mut w),
+            selector.as_mut(),
+            &rollout,
+            0,
+            0,
+            &mut Scratch::default(),
+            Some(&mut rec),
+        )?;
         let bytes = eval::media::episode_gif(&rec, 192)?;
         let path = dir.join(format!("rollout-{}.gif", sel.name()));
         crate::io::write_atomic(&path, &bytes)?;

@@ -10,11 +10,13 @@ use crate::progress::bar;
 
 /// Arguments of `train`.
 #[derive(clap::Args)]
-#[command(long_about = "Train VQ-BeT on a Push-T dataset in the diffusion_policy zarr layout (ours from \
+#[command(
+    long_about = "Train VQ-BeT on a Push-T dataset in the diffusion_policy zarr layout (ours from \
 `cargo xtask demos`, or pusht_cchi_v7_replay.zarr). Phase 1 fits the residual VQ-VAE on action chunks, \
 phase 2 the GPT and heads. The run folder gets config.toml, loss.csv, loss.svg, periodic checkpoints, \
 weak.safetensors (early phase-2 checkpoint, the weak policy of forward contrast) and strong.safetensors \
-(final). Ctrl-C saves a resumable checkpoint; --resume continues bit-identically.")]
+(final). Ctrl-C saves a resumable checkpoint; --resume continues bit-identically."
+)]
 pub struct TrainArgs {
     /// Dataset (zarr directory).
     #[arg(long)]
@@ -61,13 +63,25 @@ impl TrainObserver for BarObserver {
                 total_steps,
             } => {
                 self.pb.finish_and_clear();
-                self.pb = bar(*total_steps as u64, if *phase == 1 { "phase 1 RVQ" } else { "phase 2 GPT" });
+                self.pb = bar(
+                    *total_steps as u64,
+                    if *phase == 1 {
+                        "phase 1 RVQ"
+                    } else {
+                        "phase 2 GPT"
+                    },
+                );
                 self.pb.set_position(*start_step as u64);
             }
             TrainEvent::Step { row, steps_per_sec } => {
                 self.pb.set_position(row.step as u64);
-                let val = row.val_loss.map_or(String::new(), |v| format!(" val {v:.4}"));
-                let px = row.offset_l1_px.or(row.recon_px).map_or(String::new(), |v| format!(" {v:.1}px"));
+                let val = row
+                    .val_loss
+                    .map_or(String::new(), |v| format!(" val {v:.4}"));
+                let px = row
+                    .offset_l1_px
+                    .or(row.recon_px)
+                    .map_or(String::new(), |v| format!(" {v:.1}px"));
                 self.pb.set_message(format!(
                     "loss {:.4}{px}{val} lr {:.2e} {:.1} steps/s",
                     row.loss, row.lr, steps_per_sec
@@ -78,16 +92,22 @@ impl TrainObserver for BarObserver {
                 tuples_used,
             } => {
                 if !self.quiet {
-                    self.pb.println(format!("codebook usage: {codes_used:?} codes per layer, {tuples_used} tuples"));
+                    self.pb.println(format!(
+                        "codebook usage: {codes_used:?} codes per layer, {tuples_used} tuples"
+                    ));
                 }
             }
             TrainEvent::CheckpointSaved { path, kind } => {
                 if !self.quiet && *kind != CheckpointKind::Periodic {
-                    self.pb.println(format!("saved {kind:?} checkpoint {}", path.display()));
+                    self.pb
+                        .println(format!("saved {kind:?} checkpoint {}", path.display()));
                 }
             }
             TrainEvent::Resumed { path, phase, step } => {
-                self.pb.println(format!("resuming from {} (phase {phase}, step {step})", path.display()));
+                self.pb.println(format!(
+                    "resuming from {} (phase {phase}, step {step})",
+                    path.display()
+                ));
             }
         }
     }
@@ -115,7 +135,8 @@ pub fn load_config(config: Option<&Path>, preset: &str) -> Result<vqbet::ValidCo
 /// Runs `train`.
 pub fn run(a: TrainArgs) -> Result<()> {
     let cfg = load_config(a.config.as_deref(), &a.preset)?;
-    let ds = pusht_sim::dataset::PushTDataset::read(&a.data).with_context(|| format!("--data {}", a.data.display()))?;
+    let ds = pusht_sim::dataset::PushTDataset::read(&a.data)
+        .with_context(|| format!("--data {}", a.data.display()))?;
     let demos = eval::bridge::demonstrations(&ds)?;
     crate::interrupt::flag();
     let start = std::time::Instant::now();

@@ -41,14 +41,29 @@ fn main() -> eval::Result<()> {
         ..ScriptedPolicy::default()
     };
     let stop = AtomicBool::new(false);
-    run_sweep(&spec, Shard::ALL, &strong, &weak, &pusht_sim::EnvParams::default(), &mut store, &stop, &mut |p| {
-        if p.done == p.total {
-            eprintln!("{} units done", p.total);
-        }
-    })?;
+    run_sweep(
+        &spec,
+        Shard::ALL,
+        &strong,
+        &weak,
+        &pusht_sim::EnvParams::default(),
+        &mut store,
+        &stop,
+        &mut |p| {
+            if p.done == p.total {
+                eprintln!("{} units done", p.total);
+            }
+        },
+    )?;
     let sums = summarise(store.records(), 500);
-    println!("{}", eval::tables::table1_markdown(&eval::tables::table1(&sums)));
-    println!("{}", eval::tables::table2_markdown(&eval::tables::table2(&sums, 12)));
+    println!(
+        "{}",
+        eval::tables::table1_markdown(&eval::tables::table1(&sums))
+    );
+    println!(
+        "{}",
+        eval::tables::table2_markdown(&eval::tables::table2(&sums, 12))
+    );
     std::fs::remove_file(&path).ok();
     Ok(())
 }

@@ -38,7 +38,12 @@ fn noises(sums: &[ConfigSummary]) -> Vec<f64> {
 }
 
 /// TVD̄ vs noise for every config matching `pred` at `ah`, as a series.
-fn tvd_series(sums: &[ConfigSummary], ah: usize, label: String, pred: impl Fn(&SelectorSpec) -> bool) -> Option<Series> {
+fn tvd_series(
+    sums: &[ConfigSummary],
+    ah: usize,
+    label: String,
+    pred: impl Fn(&SelectorSpec) -> bool,
+) -> Option<Series> {
     let mut points: Vec<(f64, f64)> = sums
         .iter()
         .filter(|s| s.config.ah == ah && pred(&s.config.selector))
@@ -73,7 +78,10 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
         .collect();
     windows.sort_unstable();
     windows.dedup();
-    for (ah, fig, stem) in [(1usize, "Figure 1", "figure1_tvd_ah1"), (3, "Figure 2", "figure2_tvd_ah3")] {
+    for (ah, fig, stem) in [
+        (1usize, "Figure 1", "figure1_tvd_ah1"),
+        (3, "Figure 2", "figure2_tvd_ah3"),
+    ] {
         let mut series: Vec<Series> = bins_all
             .iter()
             .filter_map(|&b| {
@@ -85,7 +93,11 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
         if ah == 1 {
             series.extend(windows.iter().filter_map(|&w| {
                 tvd_series(sums, ah, format!("SW-BID CQ = {w} (b = {bins})"), |s| {
-                    *s == SelectorSpec::SwBid { s: 1.0, bins, window: w }
+                    *s == SelectorSpec::SwBid {
+                        s: 1.0,
+                        bins,
+                        window: w,
+                    }
                 })
             }));
         }
@@ -99,7 +111,10 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
             series,
         };
         figures.push((
-            format!("{fig}: average TVD̄ vs noise at AH = {ah} for each histogram resolution b{}", if ah == 1 { " and window CQ" } else { "" }),
+            format!(
+                "{fig}: average TVD̄ vs noise at AH = {ah} for each histogram resolution b{}",
+                if ah == 1 { " and window CQ" } else { "" }
+            ),
             chart.render(&fig_dir.join(stem))?,
         ));
     }
@@ -110,7 +125,11 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
                 .into_iter()
                 .filter_map(|n| {
                     sums.iter()
-                        .filter(|s| s.config.ah == ah && s.config.noise == n && s.config.selector.name() == family)
+                        .filter(|s| {
+                            s.config.ah == ah
+                                && s.config.noise == n
+                                && s.config.selector.name() == family
+                        })
                         .map(|s| s.success_mean)
                         .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
                         .map(|v| (n, v))

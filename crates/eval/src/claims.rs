@@ -46,9 +46,16 @@ pub struct Claim {
     pub evidence: String,
 }
 
-fn best<'a>(sums: &'a [ConfigSummary], ah: usize, noise: f64, family: &str) -> Option<&'a ConfigSummary> {
+fn best<'a>(
+    sums: &'a [ConfigSummary],
+    ah: usize,
+    noise: f64,
+    family: &str,
+) -> Option<&'a ConfigSummary> {
     sums.iter()
-        .filter(|s| s.config.ah == ah && s.config.noise == noise && s.config.selector.name() == family)
+        .filter(|s| {
+            s.config.ah == ah && s.config.noise == noise && s.config.selector.name() == family
+        })
         .fold(None, |b: Option<&ConfigSummary>, s| match b {
             Some(b) if b.success_mean >= s.success_mean => Some(b),
             _ => Some(s),
@@ -111,7 +118,12 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
                 vs.push(better(x, y));
                 ev.push(format!(
                     "η={n}: {:.1} [{:.1}, {:.1}] vs {:.1} [{:.1}, {:.1}]",
-                    x.success_mean, x.success_ci.0, x.success_ci.1, y.success_mean, y.success_ci.0, y.success_ci.1
+                    x.success_mean,
+                    x.success_ci.0,
+                    x.success_ci.1,
+                    y.success_mean,
+                    y.success_ci.0,
+                    y.success_ci.1
                 ));
             }
         }
@@ -145,9 +157,13 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
     let mut vs = Vec::new();
     let mut ev = Vec::new();
     for &n in &ns {
-        if let (Some(open), Some(closed)) = (best(sums, 3, n, "tv-bid"), best(sums, 1, n, "tv-bid")) {
+        if let (Some(open), Some(closed)) = (best(sums, 3, n, "tv-bid"), best(sums, 1, n, "tv-bid"))
+        {
             vs.push(better(open, closed));
-            ev.push(format!("η={n}: AH=3 {:.1} vs AH=1 {:.1}", open.success_mean, closed.success_mean));
+            ev.push(format!(
+                "η={n}: AH=3 {:.1} vs AH=1 {:.1}",
+                open.success_mean, closed.success_mean
+            ));
         }
     }
     claims.push(Claim {
@@ -157,7 +173,10 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
     });
 
     for ah in [1usize, 3] {
-        let tv: Vec<(f64, f64)> = ns.iter().filter_map(|&n| tvd_at(sums, ah, n, bins).map(|t| (n, t))).collect();
+        let tv: Vec<(f64, f64)> = ns
+            .iter()
+            .filter_map(|&n| tvd_at(sums, ah, n, bins).map(|t| (n, t)))
+            .collect();
         let verdict = if tv.len() < 2 {
             Verdict::NotRun
         } else if tv.windows(2).all(|w| w[1].1 > w[0].1) {
@@ -170,7 +189,11 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
         claims.push(Claim {
             statement: format!("Average TVD increases with noise at AH = {ah} (b = {bins})"),
             verdict,
-            evidence: tv.iter().map(|(n, t)| format!("η={n}: {t:.4}")).collect::<Vec<_>>().join(", "),
+            evidence: tv
+                .iter()
+                .map(|(n, t)| format!("η={n}: {t:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
         });
     }
     let pairs: Vec<(f64, f64, f64)> = ns
@@ -178,7 +201,9 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
         .filter_map(|&n| Some((n, tvd_at(sums, 3, n, bins)?, tvd_at(sums, 1, n, bins)?)))
         .collect();
     claims.push(Claim {
-        statement: format!("TVD is higher open loop (AH = 3) than closed loop (AH = 1) (b = {bins})"),
+        statement: format!(
+            "TVD is higher open loop (AH = 3) than closed loop (AH = 1) (b = {bins})"
+        ),
         verdict: if pairs.is_empty() {
             Verdict::NotRun
         } else if pairs.iter().all(|p| p.1 > p.2) {
@@ -204,7 +229,11 @@ mod tests {
 
     fn s(ah: usize, noise: f64, selector: SelectorSpec, mean: f64, tvd: f64) -> ConfigSummary {
         ConfigSummary {
-            config: RunConfig { ah, noise, selector },
+            config: RunConfig {
+                ah,
+                noise,
+                selector,
+            },
             success_per_seed: vec![mean],
             success_mean: mean,
             success_std: 0.0,
@@ -232,9 +261,15 @@ mod tests {
         let claims = check(&sums, 12);
         assert_eq!(claims[0].verdict, Verdict::Inconclusive, "{:?}", claims[0]);
         assert!(claims[0].evidence.contains("η=1: 50.0"));
-        let tvd_claim = claims.iter().find(|c| c.statement.contains("increases with noise at AH = 1")).unwrap();
+        let tvd_claim = claims
+            .iter()
+            .find(|c| c.statement.contains("increases with noise at AH = 1"))
+            .unwrap();
         assert_eq!(tvd_claim.verdict, Verdict::Inconclusive);
-        let open = claims.iter().find(|c| c.statement.starts_with("Open loop")).unwrap();
+        let open = claims
+            .iter()
+            .find(|c| c.statement.starts_with("Open loop"))
+            .unwrap();
         assert_eq!(open.verdict, Verdict::NotRun);
     }
 }

@@ -106,7 +106,10 @@ impl LineChart {
         Ok(Rendered { svg, png })
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, plotters::coord::Shift>) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
         let pts = self.series.iter().flat_map(|s| s.points.iter());
@@ -137,12 +140,19 @@ impl LineChart {
             .map_err(err)?;
         for (i, s) in self.series.iter().enumerate() {
             let colour = Palette99::pick(i).to_rgba();
-            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
             chart
                 .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
                 .map_err(err)?
                 .label(&s.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
                 .map_err(err)?;
@@ -172,8 +182,14 @@ mod tests {
             x_label: "noise η".into(),
             y_label: "TVD".into(),
             series: vec![
-                Series { label: "b = 5".into(), points: vec![(0.0, 0.3), (1.0, 0.4), (1.5, 0.5)] },
-                Series { label: "b = 12".into(), points: vec![(0.0, 0.6), (1.0, 0.7), (1.5, 0.75)] },
+                Series {
+                    label: "b = 5".into(),
+                    points: vec![(0.0, 0.3), (1.0, 0.4), (1.5, 0.5)],
+                },
+                Series {
+                    label: "b = 12".into(),
+                    points: vec![(0.0, 0.6), (1.0, 0.7), (1.5, 0.75)],
+                },
             ],
         };
         let out = chart.render(&dir.join("fig")).unwrap();
@@ -181,6 +197,8 @@ mod tests {
         assert!(svg.contains("b = 5") && svg.contains("b = 12") && svg.contains("Average TVD"));
         let bytes = std::fs::read(out.png).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
-        if std::env::var_os("KEEP_FIG").is_none() { std::fs::remove_dir_all(&dir).unwrap(); }
+        if std::env::var_os("KEEP_FIG").is_none() {
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }

@@ -95,7 +95,12 @@ pub struct RunConfig {
 impl RunConfig {
     /// A stable, human-readable key, e.g. `ah=1/noise=1.5/tv-bid(s=1,b=12)`.
     pub fn key(&self) -> String {
-        format!("ah={}/noise={}/{}", self.ah, self.noise, self.selector.label())
+        format!(
+            "ah={}/noise={}/{}",
+            self.ah,
+            self.noise,
+            self.selector.label()
+        )
     }
 }
 
@@ -185,7 +190,13 @@ impl Grid {
         let mut out = Vec::new();
         for &ah in &self.ah {
             for &noise in &self.noise {
-                let mut push = |selector| out.push(RunConfig { ah, noise, selector });
+                let mut push = |selector| {
+                    out.push(RunConfig {
+                        ah,
+                        noise,
+                        selector,
+                    })
+                };
                 for sel in [
                     SelectorSpec::Random,
                     SelectorSpec::Coherence,
@@ -252,7 +263,8 @@ impl Shard {
 
     /// Parses `i/n` (e.g. `0/4`); the message names the bad part.
     pub fn parse(s: &str) -> Result<Self> {
-        let err = |m: &str| EvalError::Config(format!("shard {s:?}: {m} (expected i/n with 0 <= i < n)"));
+        let err =
+            |m: &str| EvalError::Config(format!("shard {s:?}: {m} (expected i/n with 0 <= i < n)"));
         let (i, n) = s.split_once('/').ok_or_else(|| err("missing '/'"))?;
         let index: usize = i.trim().parse().map_err(|_| err("index is not a number"))?;
         let count: usize = n.trim().parse().map_err(|_| err("count is not a number"))?;
@@ -297,7 +309,12 @@ mod tests {
         let units = Grid::paper().units(7, 3);
         let blocks: Vec<(usize, usize)> = units
             .iter()
-            .filter(|u| u.config.selector == SelectorSpec::Bid && u.seed == 0 && u.config.ah == 1 && u.config.noise == 0.0)
+            .filter(|u| {
+                u.config.selector == SelectorSpec::Bid
+                    && u.seed == 0
+                    && u.config.ah == 1
+                    && u.config.noise == 0.0
+            })
             .map(|u| (u.first_episode, u.episodes))
             .collect();
         assert_eq!(blocks, vec![(0, 3), (3, 3), (6, 1)]);
@@ -306,7 +323,12 @@ mod tests {
     #[test]
     fn bad_input_names_the_field() {
         assert!(Shard::parse("4/4").is_err());
-        assert!(Shard::parse("x/4").unwrap_err().to_string().contains("index"));
+        assert!(
+            Shard::parse("x/4")
+                .unwrap_err()
+                .to_string()
+                .contains("index")
+        );
         let mut g = Grid::paper();
         g.ah = vec![6];
         assert!(g.check(5).unwrap_err().to_string().contains("grid.ah"));

@@ -12,7 +12,12 @@ pub fn episode_gif(rec: &Recording, size: u32) -> Result<Vec<u8>> {
         .states
         .iter()
         .enumerate()
-        .map(|(t, s)| Scene::from_state(s, t.checked_sub(1).and_then(|i| rec.actions.get(i).copied())))
+        .map(|(t, s)| {
+            Scene::from_state(
+                s,
+                t.checked_sub(1).and_then(|i| rec.actions.get(i).copied()),
+            )
+        })
         .collect();
     encode_gif(&scenes, size, 10).map_err(|e| EvalError::Config(format!("encoding GIF: {e}")))
 }

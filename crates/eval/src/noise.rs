@@ -90,9 +90,7 @@ impl NoiseParams {
             ));
         }
         match self.scheme {
-            NoiseScheme::Official { window } if window == 0 => {
-                Err("noise window must be >= 1".to_string())
-            }
+            NoiseScheme::Official { window: 0 } => Err("noise window must be >= 1".to_string()),
             NoiseScheme::Ar1 { rho, .. } if !(0.0..1.0).contains(&rho) => {
                 Err(format!("noise rho must be in [0, 1), got {rho}"))
             }
@@ -151,8 +149,15 @@ impl ActionNoise {
     ) {
         let ph = chosen.len();
         assert_eq!(plan.len(), ph, "plan and chunk lengths differ");
-        assert_eq!(self.offsets.len(), ph, "noise built for another chunk length");
-        assert!((1..=ph).contains(&ah), "action horizon {ah} outside 1..={ph}");
+        assert_eq!(
+            self.offsets.len(),
+            ph,
+            "noise built for another chunk length"
+        );
+        assert!(
+            (1..=ph).contains(&ah),
+            "action horizon {ah} outside 1..={ph}"
+        );
         plan.copy_from_slice(chosen);
         let level = self.params.level;
         match self.params.scheme {
@@ -258,7 +263,8 @@ mod tests {
             for d in 0..2 {
                 assert!((0.5..1.5).contains(&s[d].abs()), "|s| = {}", s[d]);
                 for k in 1..5 {
-                    let want = f64::from(p[k][d]) + level * s[d] * (f64::from(p[k][d]) - f64::from(p[0][d]));
+                    let want = f64::from(p[k][d])
+                        + level * s[d] * (f64::from(p[k][d]) - f64::from(p[0][d]));
                     assert!((f64::from(a[k][d]) - want).abs() < 1e-3, "k {k} d {d}");
                 }
             }
@@ -353,12 +359,21 @@ mod tests {
         let var = xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64;
         let lag1 = xs.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (xs.len() - 1) as f64;
         assert!((var.sqrt() - 10.0).abs() < 1.5, "std {}", var.sqrt());
-        assert!((lag1 / var - 0.9).abs() < 0.05, "lag-1 correlation {}", lag1 / var);
+        assert!(
+            (lag1 / var - 0.9).abs() < 0.05,
+            "lag-1 correlation {}",
+            lag1 / var
+        );
     }
 
     #[test]
     fn check_names_the_field() {
-        assert!(NoiseParams::official(-1.0).check().unwrap_err().contains("level"));
+        assert!(
+            NoiseParams::official(-1.0)
+                .check()
+                .unwrap_err()
+                .contains("level")
+        );
         let mut p = NoiseParams::ar1(1.0);
         p.scheme = NoiseScheme::Ar1 {
             rho: 1.0,

@@ -63,12 +63,48 @@ pub struct Table2Row {
 
 /// Table 2 of the paper.
 pub const TABLE2: [Table2Row; 6] = [
-    Table2Row { ah: 1, noise: 0.0, tvd: 0.6306, sigma: 0.5585, latent_diff: 0.996 },
-    Table2Row { ah: 1, noise: 1.0, tvd: 0.7022, sigma: 0.6057, latent_diff: 1.030 },
-    Table2Row { ah: 1, noise: 1.5, tvd: 0.7431, sigma: 0.6310, latent_diff: 8.760 },
-    Table2Row { ah: 3, noise: 0.0, tvd: 0.9038, sigma: 0.7177, latent_diff: 1.365 },
-    Table2Row { ah: 3, noise: 1.0, tvd: 0.9510, sigma: 0.7393, latent_diff: 1.380 },
-    Table2Row { ah: 3, noise: 1.5, tvd: 0.9674, sigma: 0.7473, latent_diff: 1.620 },
+    Table2Row {
+        ah: 1,
+        noise: 0.0,
+        tvd: 0.6306,
+        sigma: 0.5585,
+        latent_diff: 0.996,
+    },
+    Table2Row {
+        ah: 1,
+        noise: 1.0,
+        tvd: 0.7022,
+        sigma: 0.6057,
+        latent_diff: 1.030,
+    },
+    Table2Row {
+        ah: 1,
+        noise: 1.5,
+        tvd: 0.7431,
+        sigma: 0.6310,
+        latent_diff: 8.760,
+    },
+    Table2Row {
+        ah: 3,
+        noise: 0.0,
+        tvd: 0.9038,
+        sigma: 0.7177,
+        latent_diff: 1.365,
+    },
+    Table2Row {
+        ah: 3,
+        noise: 1.0,
+        tvd: 0.9510,
+        sigma: 0.7393,
+        latent_diff: 1.380,
+    },
+    Table2Row {
+        ah: 3,
+        noise: 1.5,
+        tvd: 0.9674,
+        sigma: 0.7473,
+        latent_diff: 1.620,
+    },
 ];
 
 /// The paper's Table 1 entry for (`ah`, `policy`, noise column `col`), if it reports one.

@@ -94,9 +94,9 @@ impl Paths {
 /// FNV-1a 64 of a value's JSON form, as 12 hex digits: a cache key.
 pub fn fingerprint<T: Serialize>(value: &T) -> String {
     let json = serde_json::to_vec(value).expect("configurations serialise");
-    let h = json
-        .iter()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+    let h = json.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    });
     format!("{:012x}", h >> 16)
 }
 
@@ -107,7 +107,9 @@ impl ReproduceConfig {
         match name {
             "quick" => Ok(Self::quick()),
             "paper" => Ok(Self::paper()),
-            other => Err(EvalError::Config(format!("unknown preset {other:?}: expected quick or paper"))),
+            other => Err(EvalError::Config(format!(
+                "unknown preset {other:?}: expected quick or paper"
+            ))),
         }
     }
 
@@ -191,7 +193,9 @@ impl ReproduceConfig {
     /// Checks every stage's settings; errors name the field.
     pub fn check(&self) -> Result<()> {
         if self.demos.episodes < 2 {
-            return Err(EvalError::Config("demos.episodes must be >= 2 (one is held out for validation)".into()));
+            return Err(EvalError::Config(
+                "demos.episodes must be >= 2 (one is held out for validation)".into(),
+            ));
         }
         self.train
             .clone()
@@ -200,12 +204,18 @@ impl ReproduceConfig {
         let ph = self.train.data.chunk_len;
         self.sweep.grid.check(ph)?;
         if self.sweep.episodes == 0 || self.sweep.block == 0 {
-            return Err(EvalError::Config("sweep.episodes and sweep.block must be >= 1".into()));
+            return Err(EvalError::Config(
+                "sweep.episodes and sweep.block must be >= 1".into(),
+            ));
         }
-        self.sweep.noise.check().map_err(|e| EvalError::Config(format!("sweep.noise: {e}")))?;
+        self.sweep
+            .noise
+            .check()
+            .map_err(|e| EvalError::Config(format!("sweep.noise: {e}")))?;
         let mut r = self.sweep.rollout.clone();
         r.ah = 1;
-        r.check(ph).map_err(|e| EvalError::Config(format!("sweep.rollout: {e}")))?;
+        r.check(ph)
+            .map_err(|e| EvalError::Config(format!("sweep.rollout: {e}")))?;
         self.sweep
             .selector
             .clone()
@@ -264,7 +274,12 @@ mod tests {
     fn unknown_and_bad_fields_are_named() {
         let c = ReproduceConfig::preset("quick").unwrap();
         let text = c.to_toml().replace("[demos]", "[demos]\nepisodez = 3");
-        assert!(ReproduceConfig::from_toml_str(&text).unwrap_err().to_string().contains("episodez"));
+        assert!(
+            ReproduceConfig::from_toml_str(&text)
+                .unwrap_err()
+                .to_string()
+                .contains("episodez")
+        );
         let mut bad = c.clone();
         bad.sweep.grid.bins = vec![0];
         assert!(bad.check().unwrap_err().to_string().contains("grid.bins"));

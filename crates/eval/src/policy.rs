@@ -43,7 +43,10 @@ impl PolicySamples {
             return;
         }
         for i in 0..self.n {
-            for (o, v) in out.iter_mut().zip(&self.latents[i * self.latent_dim..(i + 1) * self.latent_dim]) {
+            for (o, v) in out
+                .iter_mut()
+                .zip(&self.latents[i * self.latent_dim..(i + 1) * self.latent_dim])
+            {
                 *o += v;
             }
         }
@@ -93,7 +96,8 @@ impl VqBetPolicy {
 
     /// Loads a safetensors checkpoint.
     pub fn load(path: &std::path::Path) -> Result<Self> {
-        let p = vqbet::Policy::load(path).map_err(|e| EvalError::Config(format!("loading {}: {e}", path.display())))?;
+        let p = vqbet::Policy::load(path)
+            .map_err(|e| EvalError::Config(format!("loading {}: {e}", path.display())))?;
         Self::new(p)
     }
 }
@@ -116,7 +120,13 @@ impl ChunkPolicy for VqBetPolicy {
         out: &mut PolicySamples,
     ) -> Result<()> {
         self.policy
-            .sample(std::slice::from_ref(window), n, temperature, rng, &mut self.samples)
+            .sample(
+                std::slice::from_ref(window),
+                n,
+                temperature,
+                rng,
+                &mut self.samples,
+            )
             .map_err(|e| EvalError::Config(format!("sampling: {e}")))?;
         out.n = n;
         out.chunk_len = self.samples.chunk_len;
@@ -124,7 +134,8 @@ impl ChunkPolicy for VqBetPolicy {
         out.chunks.clear();
         out.chunks.extend_from_slice(self.samples.chunks_of(0));
         out.latents.clear();
-        out.latents.extend_from_slice(&self.samples.latents[..n * self.samples.latent_dim]);
+        out.latents
+            .extend_from_slice(&self.samples.latents[..n * self.samples.latent_dim]);
         Ok(())
     }
 }
@@ -202,7 +213,8 @@ impl ChunkPolicy for ScriptedPolicy {
                 }
                 out.chunks.push(p);
             }
-            out.latents.extend_from_slice(&[aim[0] - base[0], aim[1] - base[1]]);
+            out.latents
+                .extend_from_slice(&[aim[0] - base[0], aim[1] - base[1]]);
         }
         Ok(())
     }

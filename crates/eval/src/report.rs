@@ -88,7 +88,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 fn claims_md(claims: &[Claim]) -> String {
     let mut s = String::from("| claim | verdict here | evidence |\n|---|---|---|\n");
     for c in claims {
-        writeln!(s, "| {} | **{}** | {} |", c.statement, c.verdict.as_str(), c.evidence).unwrap();
+        writeln!(
+            s,
+            "| {} | **{}** | {} |",
+            c.statement,
+            c.verdict.as_str(),
+            c.evidence
+        )
+        .unwrap();
     }
     s
 }
@@ -99,12 +106,28 @@ fn markdown(input: &ReportInput, dir: &Path) -> String {
         writeln!(s, "{p}\n").unwrap();
     }
     writeln!(s, "## Table 1: success rate (%)\n\n{}", input.table1_md).unwrap();
-    writeln!(s, "## Table 2: average TVD, σ and latent difference\n\n{}", input.table2_md).unwrap();
-    writeln!(s, "## Which of the paper's claims hold here\n\n{}", claims_md(&input.claims)).unwrap();
+    writeln!(
+        s,
+        "## Table 2: average TVD, σ and latent difference\n\n{}",
+        input.table2_md
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "## Which of the paper's claims hold here\n\n{}",
+        claims_md(&input.claims)
+    )
+    .unwrap();
     if !input.figures.is_empty() {
         s.push_str("## Figures\n\n");
         for (caption, r) in &input.figures {
-            writeln!(s, "![{caption}]({})\n\n*{caption}* ([SVG]({}))\n", rel(&r.png, dir), rel(&r.svg, dir)).unwrap();
+            writeln!(
+                s,
+                "![{caption}]({})\n\n*{caption}* ([SVG]({}))\n",
+                rel(&r.png, dir),
+                rel(&r.svg, dir)
+            )
+            .unwrap();
         }
     }
     if !input.gifs.is_empty() {
@@ -126,7 +149,9 @@ fn markdown(input: &ReportInput, dir: &Path) -> String {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Inline Markdown emphasis (`**x**`, `*x*`, `` `x` ``) to HTML, after escaping.
@@ -137,12 +162,12 @@ fn inline(s: &str) -> String {
     let tags = [("**", "strong"), ("`", "code"), ("*", "em")];
     'outer: while !rest.is_empty() {
         for (mark, tag) in tags {
-            if let Some(body) = rest.strip_prefix(mark) {
-                if let Some(end) = body.find(mark) {
-                    write!(out, "<{tag}>{}</{tag}>", &body[..end]).unwrap();
-                    rest = &body[end + mark.len()..];
-                    continue 'outer;
-                }
+            if let Some(body) = rest.strip_prefix(mark)
+                && let Some(end) = body.find(mark)
+            {
+                write!(out, "<{tag}>{}</{tag}>", &body[..end]).unwrap();
+                rest = &body[end + mark.len()..];
+                continue 'outer;
             }
         }
         let ch = rest.chars().next().expect("non-empty");
@@ -161,7 +186,10 @@ fn md_to_html(md: &str) -> String {
         let t = line.trim();
         if t.starts_with('|') {
             let cells: Vec<&str> = t.trim_matches('|').split('|').map(str::trim).collect();
-            if cells.iter().all(|c| c.chars().all(|ch| ch == '-' || ch == ':')) {
+            if cells
+                .iter()
+                .all(|c| c.chars().all(|ch| ch == '-' || ch == ':'))
+            {
                 continue;
             }
             if !in_table {
@@ -197,11 +225,21 @@ pub fn base64(bytes: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for c in bytes.chunks(3) {
-        let n = (u32::from(c[0]) << 16) | (u32::from(*c.get(1).unwrap_or(&0)) << 8) | u32::from(*c.get(2).unwrap_or(&0));
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
         s.push(A[(n >> 18) as usize & 63] as char);
         s.push(A[(n >> 12) as usize & 63] as char);
-        s.push(if c.len() > 1 { A[(n >> 6) as usize & 63] as char } else { '=' });
-        s.push(if c.len() > 2 { A[n as usize & 63] as char } else { '=' });
+        s.push(if c.len() > 1 {
+            A[(n >> 6) as usize & 63] as char
+        } else {
+            '='
+        });
+        s.push(if c.len() > 2 {
+            A[n as usize & 63] as char
+        } else {
+            '='
+        });
     }
     s
 }
@@ -215,25 +253,47 @@ fn html(input: &ReportInput) -> Result<String> {
     for p in &input.preamble {
         s.push_str(&md_to_html(p));
     }
-    write!(s, "<h2>Table 1: success rate (%)</h2>\n{}", md_to_html(&input.table1_md)).unwrap();
-    write!(s, "<h2>Table 2: average TVD, σ and latent difference</h2>\n{}", md_to_html(&input.table2_md)).unwrap();
-    write!(s, "<h2>Which of the paper's claims hold here</h2>\n{}", md_to_html(&claims_md(&input.claims))).unwrap();
+    write!(
+        s,
+        "<h2>Table 1: success rate (%)</h2>\n{}",
+        md_to_html(&input.table1_md)
+    )
+    .unwrap();
+    write!(
+        s,
+        "<h2>Table 2: average TVD, σ and latent difference</h2>\n{}",
+        md_to_html(&input.table2_md)
+    )
+    .unwrap();
+    write!(
+        s,
+        "<h2>Which of the paper's claims hold here</h2>\n{}",
+        md_to_html(&claims_md(&input.claims))
+    )
+    .unwrap();
     if !input.figures.is_empty() {
         s.push_str("<h2>Figures</h2>\n");
         for (caption, r) in &input.figures {
             let svg = std::fs::read_to_string(&r.svg).map_err(|e| EvalError::io(&r.svg, e))?;
             let svg = svg.trim_start_matches(|c| c != '<');
-            let svg = svg.strip_prefix("<?xml").map_or(svg, |x| &x[x.find("?>").map_or(0, |i| i + 2)..]);
-            write!(s, "<figure>{svg}<figcaption>{}</figcaption></figure>\n", escape(caption)).unwrap();
+            let svg = svg
+                .strip_prefix("<?xml")
+                .map_or(svg, |x| &x[x.find("?>").map_or(0, |i| i + 2)..]);
+            writeln!(
+                s,
+                "<figure>{svg}<figcaption>{}</figcaption></figure>",
+                escape(caption)
+            )
+            .unwrap();
         }
     }
     if !input.gifs.is_empty() {
         s.push_str("<h2>Rollouts</h2>\n");
         for (caption, p) in &input.gifs {
             let bytes = std::fs::read(p).map_err(|e| EvalError::io(p, e))?;
-            write!(
+            writeln!(
                 s,
-                "<figure><img alt=\"{c}\" src=\"data:image/gif;base64,{}\"><figcaption>{c}</figcaption></figure>\n",
+                "<figure><img alt=\"{c}\" src=\"data:image/gif;base64,{}\"><figcaption>{c}</figcaption></figure>",
                 base64(&bytes),
                 c = escape(caption)
             )
@@ -290,7 +350,13 @@ mod tests {
 
     #[test]
     fn base64_matches_rfc4648_vectors() {
-        for (i, o) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foobar", "Zm9vYmFy")] {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foobar", "Zm9vYmFy"),
+        ] {
             assert_eq!(base64(i.as_bytes()), o);
         }
     }
@@ -322,8 +388,14 @@ mod tests {
         };
         let files = write(&input, &dir).unwrap();
         let html = std::fs::read_to_string(&files.html).unwrap();
-        assert!(html.contains("<strong>not meaningful</strong>") && html.contains("preset = \"quick\""));
-        assert!(std::fs::read_to_string(&files.markdown).unwrap().starts_with("# T"));
+        assert!(
+            html.contains("<strong>not meaningful</strong>") && html.contains("preset = \"quick\"")
+        );
+        assert!(
+            std::fs::read_to_string(&files.markdown)
+                .unwrap()
+                .starts_with("# T")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

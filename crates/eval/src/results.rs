@@ -92,14 +92,19 @@ pub fn summarise<'a>(
     bootstrap_resamples: usize,
 ) -> Vec<ConfigSummary> {
     let mut order: Vec<String> = Vec::new();
-    let mut groups: BTreeMap<String, (RunConfig, BTreeMap<u64, Vec<&EpisodeResult>>)> = BTreeMap::new();
+    let mut groups: BTreeMap<String, (RunConfig, BTreeMap<u64, Vec<&EpisodeResult>>)> =
+        BTreeMap::new();
     for r in records {
         let ck = r.unit.config.key();
         let entry = groups.entry(ck.clone()).or_insert_with(|| {
             order.push(ck);
             (r.unit.config, BTreeMap::new())
         });
-        entry.1.entry(r.unit.seed).or_default().extend(r.episodes.iter());
+        entry
+            .1
+            .entry(r.unit.seed)
+            .or_default()
+            .extend(r.episodes.iter());
     }
     order
         .iter()
@@ -111,14 +116,18 @@ pub fn summarise<'a>(
                 let mut eps = eps.clone();
                 eps.sort_by_key(|e| e.episode);
                 let wins: Vec<bool> = eps.iter().map(|e| e.success).collect();
-                per_seed.push(100.0 * wins.iter().filter(|&&w| w).count() as f64 / wins.len().max(1) as f64);
+                per_seed.push(
+                    100.0 * wins.iter().filter(|&&w| w).count() as f64 / wins.len().max(1) as f64,
+                );
                 outcomes.push(wins);
             }
             let all: Vec<&EpisodeResult> = seeds.values().flatten().copied().collect();
             let n = all.len().max(1) as f64;
             let (success_mean, success_std) = mean_std(&per_seed);
             // The interval's resampling seed depends only on the configuration, not on run order.
-            let ci_seed = ck.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+            let ci_seed = ck.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+            });
             ConfigSummary {
                 config: *config,
                 success_per_seed: per_seed,

@@ -68,19 +68,28 @@ impl RolloutParams {
     pub fn check(&self, chunk_len: usize) -> Result<()> {
         let bad = |m: String| Err(EvalError::Config(m));
         if self.ah == 0 || self.ah > chunk_len {
-            return bad(format!("ah = {} must be in 1..={chunk_len} (the chunk length)", self.ah));
+            return bad(format!(
+                "ah = {} must be in 1..={chunk_len} (the chunk length)",
+                self.ah
+            ));
         }
         if self.n_samples == 0 {
             return bad("n_samples must be >= 1".into());
         }
         if !(self.temperature.is_finite() && self.temperature > 0.0) {
-            return bad(format!("temperature = {} must be finite and > 0", self.temperature));
+            return bad(format!(
+                "temperature = {} must be finite and > 0",
+                self.temperature
+            ));
         }
         if self.max_steps == 0 {
             return bad("max_steps must be >= 1".into());
         }
         if self.env_seed_start + 1 > u64::from(u32::MAX) {
-            return bad(format!("env_seed_start = {} does not fit a u32 reset seed", self.env_seed_start));
+            return bad(format!(
+                "env_seed_start = {} does not fit a u32 reset seed",
+                self.env_seed_start
+            ));
         }
         self.noise.check().map_err(EvalError::Config)
     }
@@ -167,18 +176,31 @@ pub fn run_episode<P: ChunkPolicy>(
     let (mut lat_sum, mut lat_n) = (0.0, 0usize);
 
     while steps < params.max_steps as usize {
-        if steps % params.ah == 0 {
-            strong.sample(&window, params.n_samples, params.temperature, &mut rng_strong, &mut s.strong)?;
+        if steps.is_multiple_of(params.ah) {
+            strong.sample(
+                &window,
+                params.n_samples,
+                params.temperature,
+                &mut rng_strong,
+                &mut s.strong,
+            )?;
             let use_weak = weak.is_some() && params.n_weak > 0;
             if let Some(w) = weak.as_deref_mut().filter(|_| use_weak) {
-                w.sample(&window, params.n_weak, params.temperature, &mut rng_weak, &mut s.weak)?;
+                w.sample(
+                    &window,
+                    params.n_weak,
+                    params.temperature,
+                    &mut rng_weak,
+                    &mut s.weak,
+                )?;
             } else {
                 s.weak.n = 0;
                 s.weak.chunks.clear();
             }
-            let cands = Chunks::new(&s.strong.chunks, s.strong.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
-            let weak_chunks =
-                Chunks::new(&s.weak.chunks, s.weak.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
+            let cands = Chunks::new(&s.strong.chunks, s.strong.n, ph)
+                .map_err(|e| EvalError::Config(e.to_string()))?;
+            let weak_chunks = Chunks::new(&s.weak.chunks, s.weak.n, ph)
+                .map_err(|e| EvalError::Config(e.to_string()))?;
             let prior = (have_prior && !s.prior.is_empty()).then_some(&s.prior[..]);
             let d = selector
                 .decide(&Input::new(cands, weak_chunks, prior), &mut s.losses)
@@ -221,7 +243,9 @@ pub fn run_episode<P: ChunkPolicy>(
         }
         let a = s.plan[steps % params.ah];
         let action = [f64::from(a[0]), f64::from(a[1])];
-        let r = env.step(action).map_err(|e| EvalError::Config(format!("env step: {e}")))?;
+        let r = env
+            .step(action)
+            .map_err(|e| EvalError::Config(format!("env step: {e}")))?;
         steps += 1;
         window.copy_within(1.., 0);
         window[OBS_WINDOW - 1] = r.obs.keypoint_obs();

@@ -125,10 +125,16 @@ impl<P: ChunkPolicy> Server<P> {
     pub fn new(params: ServeParams, strong: P, weak: P) -> Result<Self> {
         build_selector(&params.config, &params.selector)?;
         if params.n_samples == 0 || !(params.temperature.is_finite() && params.temperature > 0.0) {
-            return Err(EvalError::Config("n_samples must be >= 1 and temperature finite and > 0".into()));
+            return Err(EvalError::Config(
+                "n_samples must be >= 1 and temperature finite and > 0".into(),
+            ));
         }
         if params.config.ah == 0 || params.config.ah > strong.chunk_len() {
-            return Err(EvalError::Config(format!("ah = {} outside 1..={}", params.config.ah, strong.chunk_len())));
+            return Err(EvalError::Config(format!(
+                "ah = {} outside 1..={}",
+                params.config.ah,
+                strong.chunk_len()
+            )));
         }
         Ok(Self {
             params,
@@ -141,7 +147,9 @@ impl<P: ChunkPolicy> Server<P> {
     /// Handles one request line; never panics on bad input.
     pub fn handle_line(&mut self, line: &str) -> Response {
         match serde_json::from_str::<Request>(line) {
-            Ok(req) => self.handle(req).unwrap_or_else(|e| Response::Error { error: e.to_string() }),
+            Ok(req) => self.handle(req).unwrap_or_else(|e| Response::Error {
+                error: e.to_string(),
+            }),
             Err(e) => Response::Error {
                 error: format!("bad request JSON: {e}"),
             },
@@ -166,7 +174,10 @@ impl<P: ChunkPolicy> Server<P> {
         let p = &self.params;
         let ph = self.strong.chunk_len();
         if !self.sessions.contains_key(&req.session) {
-            let episode = req.session.bytes().fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(u64::from(b)));
+            let episode = req
+                .session
+                .bytes()
+                .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(u64::from(b)));
             let session = Session {
                 strong: self.strong.clone(),
                 weak: self.weak.clone(),
@@ -185,30 +196,53 @@ impl<P: ChunkPolicy> Server<P> {
             s.selector.reset();
             s.prior = None;
         }
-        s.strong.sample(&window, p.n_samples, p.temperature, &mut s.rng_strong, &mut s.s)?;
+        s.strong.sample(
+            &window,
+            p.n_samples,
+            p.temperature,
+            &mut s.rng_strong,
+            &mut s.s,
+        )?;
         if req.mode == "samples" {
             return Ok(Response::Samples {
                 chunks: (0..s.s.n).map(|i| s.s.chunk(i).to_vec()).collect(),
             });
         }
         if req.mode != "select" {
-            return Err(EvalError::Config(format!("mode {:?} is not select or samples", req.mode)));
+            return Err(EvalError::Config(format!(
+                "mode {:?} is not select or samples",
+                req.mode
+            )));
         }
         let ch = ph - p.config.ah;
-        if let Some(prior) = &req.prior {
-            if prior.len() != ch || prior.iter().flatten().any(|v| !v.is_finite()) {
-                return Err(EvalError::Config(format!("prior must be {ch} finite actions (PH - AH)")));
-            }
+        if let Some(prior) = &req.prior
+            && (prior.len() != ch || prior.iter().flatten().any(|v| !v.is_finite()))
+        {
+            return Err(EvalError::Config(format!(
+                "prior must be {ch} finite actions (PH - AH)"
+            )));
         }
         if p.config.selector.needs_weak() {
-            s.weak.sample(&window, p.n_samples, p.temperature, &mut s.rng_weak, &mut s.w)?;
+            s.weak.sample(
+                &window,
+                p.n_samples,
+                p.temperature,
+                &mut s.rng_weak,
+                &mut s.w,
+            )?;
         } else {
             s.w.n = 0;
             s.w.chunks.clear();
         }
-        let cands = Chunks::new(&s.s.chunks, s.s.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
-        let weak = Chunks::new(&s.w.chunks, s.w.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
-        let prior = req.prior.as_deref().or(s.prior.as_deref()).filter(|p| !p.is_empty());
+        let cands =
+            Chunks::new(&s.s.chunks, s.s.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
+        let weak =
+            Chunks::new(&s.w.chunks, s.w.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
+        let prior = req
+            .prior
+            .as_deref()
+            .or(s.prior.as_deref())
+            .filter(|p| !p.is_empty());
         let d = s
             .selector
             .decide(&Input::new(cands, weak, prior), &mut s.losses)
@@ -256,18 +290,29 @@ mod tests {
         let first = serde_json::to_string(&a.handle_line(&obs_line("x", true))).unwrap();
         let second = serde_json::to_string(&a.handle_line(&obs_line("x", false))).unwrap();
         assert!(first.contains("\"tvd\":null"), "{first}");
-        assert!(!second.contains("\"tvd\":null"), "second decision has a TVD: {second}");
+        assert!(
+            !second.contains("\"tvd\":null"),
+            "second decision has a TVD: {second}"
+        );
         // Another session starts fresh; a second server replays the same answers.
         let other = serde_json::to_string(&a.handle_line(&obs_line("y", false))).unwrap();
         assert!(other.contains("\"tvd\":null"));
         let mut b = server();
-        assert_eq!(serde_json::to_string(&b.handle_line(&obs_line("x", true))).unwrap(), first);
+        assert_eq!(
+            serde_json::to_string(&b.handle_line(&obs_line("x", true))).unwrap(),
+            first
+        );
     }
 
     #[test]
     fn bad_requests_get_an_error_line() {
         let mut a = server();
-        for bad in ["not json", "{\"obs\": [[1.0]]}", "{\"obs\": [], \"mode\": \"x\"}", "{\"obz\": []}"] {
+        for bad in [
+            "not json",
+            "{\"obs\": [[1.0]]}",
+            "{\"obs\": [], \"mode\": \"x\"}",
+            "{\"obz\": []}",
+        ] {
             let r = serde_json::to_string(&a.handle_line(bad)).unwrap();
             assert!(r.starts_with("{\"error\""), "{bad} -> {r}");
         }

@@ -194,10 +194,7 @@ pub fn merge<R: Keyed + Serialize + DeserializeOwned + Clone>(
                 if serde_json::to_vec(old).ok() != serde_json::to_vec(r).ok() {
                     return Err(EvalError::Store {
                         path: input.clone(),
-                        msg: format!(
-                            "record {key} conflicts with the one in {}",
-                            from.display()
-                        ),
+                        msg: format!("record {key} conflicts with the one in {}", from.display()),
                     });
                 }
             } else {
@@ -274,7 +271,11 @@ mod tests {
     #[test]
     fn corruption_in_the_middle_is_an_error() {
         let path = tmp("corrupt");
-        std::fs::write(&path, b"{\"key\":\"a\",\"v\":[1]}\nnot json\n{\"key\":\"b\",\"v\":[2]}\n").unwrap();
+        std::fs::write(
+            &path,
+            b"{\"key\":\"a\",\"v\":[1]}\nnot json\n{\"key\":\"b\",\"v\":[2]}\n",
+        )
+        .unwrap();
         let err = Store::<Rec>::open(&path).unwrap_err().to_string();
         assert!(err.contains("line 2"), "{err}");
     }
@@ -306,7 +307,9 @@ mod tests {
         let c = tmp("merge-c");
         let mut sc: Store<Rec> = Store::open(&c).unwrap();
         sc.append(&rec("z", 4.0)).unwrap();
-        let err = merge::<Rec>(&[b, c], &tmp("merge-out2")).unwrap_err().to_string();
+        let err = merge::<Rec>(&[b, c], &tmp("merge-out2"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("record z conflicts"), "{err}");
     }
 }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use bid::{SelectorKind, Selector};
+use bid::{Selector, SelectorKind};
 use pusht_sim::{EnvParams, PushTEnv};
 
 use crate::error::{EvalError, Result};
@@ -54,7 +54,9 @@ pub fn build_selector(config: &RunConfig, base: &bid::Params) -> Result<Box<dyn 
         }
         _ => {}
     }
-    let valid = p.check().map_err(|e| EvalError::Config(format!("selector params: {e}")))?;
+    let valid = p
+        .check()
+        .map_err(|e| EvalError::Config(format!("selector params: {e}")))?;
     SelectorKind::from_name(config.selector.name())
         .and_then(|k| k.build(&valid, config.ah))
         .map_err(|e| EvalError::Config(format!("selector {}: {e}", config.selector.label())))

@@ -21,7 +21,11 @@ const ROWS: [(&str, Option<&str>, &str); 7] = [
     ("BID (paper mix, σ = 0.5)", Some("BID"), "bid"),
     ("BID (official algorithm)", Some("BID"), "bid-reference"),
     ("TVD-BID (best s, b)", Some("TVD-BID"), "tv-bid"),
-    ("SW-BID (best s, b, CQ)", Some("Sliding Window-BID"), "sw-bid"),
+    (
+        "SW-BID (best s, b, CQ)",
+        Some("Sliding Window-BID"),
+        "sw-bid",
+    ),
 ];
 
 /// One cell of Table 1: our summary (if run) and the paper's (mean, std) (if reported).
@@ -62,15 +66,25 @@ pub fn table1(summaries: &[ConfigSummary]) -> Vec<Table1Line> {
                 .map(|&noise| {
                     let best = summaries
                         .iter()
-                        .filter(|s| s.config.ah == ah && s.config.noise == noise && s.config.selector.name() == family)
+                        .filter(|s| {
+                            s.config.ah == ah
+                                && s.config.noise == noise
+                                && s.config.selector.name() == family
+                        })
                         .fold(None::<&ConfigSummary>, |best, s| match best {
                             Some(b) if b.success_mean >= s.success_mean => Some(b),
                             _ => Some(s),
                         })
                         .cloned();
                     let col = paper::NOISE_LEVELS.iter().position(|&n| n == noise);
-                    let paper = paper_name.zip(col).and_then(|(p, c)| paper::table1(ah, p, c));
-                    Table1Cell { noise, ours: best, paper }
+                    let paper = paper_name
+                        .zip(col)
+                        .and_then(|(p, c)| paper::table1(ah, p, c));
+                    Table1Cell {
+                        noise,
+                        ours: best,
+                        paper,
+                    }
                 })
                 .collect();
             if cells.iter().any(|c| c.ours.is_some()) {
@@ -103,7 +117,12 @@ pub fn table1_markdown(lines: &[Table1Line]) -> String {
     let mut header = "| AH | policy |".to_string();
     let mut rule = "|---|---|".to_string();
     for c in &first.cells {
-        write!(header, " η = {} (ours) | η = {} (paper) |", c.noise, c.noise).unwrap();
+        write!(
+            header,
+            " η = {} (ours) | η = {} (paper) |",
+            c.noise, c.noise
+        )
+        .unwrap();
         rule.push_str("---|---|");
     }
     writeln!(out, "{header}\n{rule}").unwrap();
@@ -161,7 +180,10 @@ pub fn table2(summaries: &[ConfigSummary], bins: usize) -> Vec<Table2Line> {
             _ => None,
         })
         .fold(f64::INFINITY, f64::min);
-    let s_pick = if tv.iter().any(|s| matches!(s.config.selector, SelectorSpec::TvBid { s, .. } if s == 1.0)) {
+    let s_pick = if tv
+        .iter()
+        .any(|s| matches!(s.config.selector, SelectorSpec::TvBid { s, .. } if s == 1.0))
+    {
         1.0
     } else {
         s_min
@@ -226,7 +248,11 @@ mod tests {
 
     fn summary(ah: usize, noise: f64, selector: SelectorSpec, mean: f64) -> ConfigSummary {
         ConfigSummary {
-            config: RunConfig { ah, noise, selector },
+            config: RunConfig {
+                ah,
+                noise,
+                selector,
+            },
             success_per_seed: vec![mean; 3],
             success_mean: mean,
             success_std: 0.0,
@@ -253,8 +279,14 @@ mod tests {
         ];
         let t = table1(&sums);
         let tv_line = t.iter().find(|l| l.label.starts_with("TVD-BID")).unwrap();
-        assert_eq!(tv_line.cells[0].ours.as_ref().unwrap().config.selector, tv(2.0, 12));
-        assert_eq!(tv_line.cells[1].ours.as_ref().unwrap().config.selector, tv(1.0, 5));
+        assert_eq!(
+            tv_line.cells[0].ours.as_ref().unwrap().config.selector,
+            tv(2.0, 12)
+        );
+        assert_eq!(
+            tv_line.cells[1].ours.as_ref().unwrap().config.selector,
+            tv(1.0, 5)
+        );
         assert_eq!(tv_line.cells[0].paper, Some((64.0, 19.0)));
         let md = table1_markdown(&t);
         assert!(md.contains("60.0 ± 0.0 [59.0, 61.0] (s=2 b=12)"), "{md}");

@@ -42,27 +42,52 @@ fn tmp(name: &str) -> std::path::PathBuf {
     dir.join("store.jsonl")
 }
 
-fn run(spec: &SweepSpec, shard: Shard, path: &std::path::Path, threads: usize, stop_after: Option<usize>) -> usize {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+fn run(
+    spec: &SweepSpec,
+    shard: Shard,
+    path: &std::path::Path,
+    threads: usize,
+    stop_after: Option<usize>,
+) -> usize {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     let policy = ScriptedPolicy::default();
-    let weak = ScriptedPolicy { jitter_px: 80.0, ..ScriptedPolicy::default() };
+    let weak = ScriptedPolicy {
+        jitter_px: 80.0,
+        ..ScriptedPolicy::default()
+    };
     let mut store: Store<UnitRecord> = Store::open(path).unwrap();
     let stop = AtomicBool::new(false);
     let mut seen = 0;
     pool.install(|| {
-        run_sweep(spec, shard, &policy, &weak, &EnvParams::default(), &mut store, &stop, &mut |p| {
-            seen = p.done;
-            if Some(p.done) == stop_after {
-                stop.store(true, std::sync::atomic::Ordering::Relaxed);
-            }
-        })
+        run_sweep(
+            spec,
+            shard,
+            &policy,
+            &weak,
+            &EnvParams::default(),
+            &mut store,
+            &stop,
+            &mut |p| {
+                seen = p.done;
+                if Some(p.done) == stop_after {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            },
+        )
         .unwrap()
     });
     store.len()
 }
 
 fn records(path: &std::path::Path) -> Vec<UnitRecord> {
-    Store::<UnitRecord>::open(path).unwrap().records().cloned().collect()
+    Store::<UnitRecord>::open(path)
+        .unwrap()
+        .records()
+        .cloned()
+        .collect()
 }
 
 #[test]
@@ -74,7 +99,12 @@ fn one_and_two_threads_give_identical_records() {
     run(&s, Shard::ALL, &b, 2, None);
     assert_eq!(records(&a), records(&b));
     // The grid exercised both TVD estimators: some episodes report a TVD.
-    assert!(records(&a).iter().flat_map(|r| &r.episodes).any(|e| e.mean_tvd.is_some()));
+    assert!(
+        records(&a)
+            .iter()
+            .flat_map(|r| &r.episodes)
+            .any(|e| e.mean_tvd.is_some())
+    );
 }
 
 #[test]
@@ -98,7 +128,10 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
     run(&s, Shard::ALL, &full, 2, None);
     let part = tmp("part");
     let after_stop = run(&s, Shard::ALL, &part, 2, Some(5));
-    assert!(after_stop < records(&full).len(), "the stop flag ended the sweep early");
+    assert!(
+        after_stop < records(&full).len(),
+        "the stop flag ended the sweep early"
+    );
     // A torn line, as `kill -9` in the middle of an append leaves it.
     let mut bytes = std::fs::read(&part).unwrap();
     bytes.extend_from_slice(b"{\"key\":\"ah=1/noise=0/ran");
@@ -119,7 +152,11 @@ fn records_become_a_report_with_tables_figures_and_claims() {
     let a = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
     assert!(a.table1_md.contains("TVD-BID") && a.table1_md.contains("SW-BID"));
     assert!(a.table2_md.contains("tv-bid(s=1,b=12)"));
-    assert_eq!(a.figures.len(), 4, "Figures 1, 2 and success vs noise at AH 1 and 3");
+    assert_eq!(
+        a.figures.len(),
+        4,
+        "Figures 1, 2 and success vs noise at AH 1 and 3"
+    );
     let input = eval::report::ReportInput {
         title: "tiny".into(),
         preamble: vec![],
