@@ -39,9 +39,9 @@ pub enum SimCmd {
     /// (a JSON file: `[[x, y], ...]` or `{"actions": [[x, y], ...]}`); without actions it is the
     /// single start frame.
     Render {
-        /// Reset seed (diffusion_policy's legacy sampler).
+        /// Reset seed (diffusion_policy's legacy sampler) the episode starts from.
         #[arg(long)]
-        seed: u32,
+        seed: Option<u32>,
         /// JSON file of actions (absolute target positions).
         #[arg(long)]
         actions: Option<PathBuf>,
@@ -69,9 +69,17 @@ pub struct EngineArg {
 
 impl EngineArg {
     fn env(&self) -> Result<PushTEnv> {
-        let engine = if self.engine == "rapier" { Engine::Rapier } else { Engine::Chipmunk };
+        let engine = if self.engine == "rapier" {
+            Engine::Rapier
+        } else {
+            Engine::Chipmunk
+        };
         // Rollouts may be longer than an episode: never truncate them here.
-        let params = EnvParams { engine, max_episode_steps: u32::MAX, ..EnvParams::default() };
+        let params = EnvParams {
+            engine,
+            max_episode_steps: u32::MAX,
+            ..EnvParams::default()
+        };
         Ok(PushTEnv::new(params)?)
     }
 }
@@ -141,7 +149,10 @@ fn fixed<const N: usize>(what: &str, values: &[f64]) -> Result<[f64; N]> {
 }
 
 fn actions_of(rows: &[Vec<f64>]) -> Result<Vec<[f64; 2]>> {
-    rows.iter().enumerate().map(|(k, a)| fixed::<2>(&format!("actions[{k}]"), a)).collect()
+    rows.iter()
+        .enumerate()
+        .map(|(k, a)| fixed::<2>(&format!("actions[{k}]"), a))
+        .collect()
 }
 
 fn order_of(order: Option<&str>) -> Result<ResetOrder> {
@@ -181,7 +192,10 @@ pub fn run(c: SimCmd) -> Result<()> {
                 .poses
                 .iter()
                 .enumerate()
-                .map(|(k, p)| fixed::<3>(&format!("poses[{k}]"), p).map(|p| coverage(&Pose::new(p[0], p[1], p[2]))))
+                .map(|(k, p)| {
+                    fixed::<3>(&format!("poses[{k}]"), p)
+                        .map(|p| coverage(&Pose::new(p[0], p[1], p[2])))
+                })
                 .collect::<Result<Vec<_>>>()?;
             io::print_json(&CoverageOut { coverage })
         }
@@ -191,8 +205,18 @@ pub fn run(c: SimCmd) -> Result<()> {
             let states = input.seeds.iter().map(|&s| env.reset(s).state).collect();
             io::print_json(&ResetOut { states })
         }
-        SimCmd::Render { seed, actions, out, size, fps, engine } => {
-            let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        SimCmd::Render {
+            seed,
+            actions,
+            out,
+            size,
+            fps,
+            engine,
+        } => {
+            let ext = out
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
             if !matches!(ext.as_deref(), Some("gif" | "png")) {
                 bail!("--out must end in .gif or .png, got {}", out.display());
             }
@@ -201,22 +225,38 @@ pub fn run(c: SimCmd) -> Result<()> {
             }
             let actions = match &actions {
                 Some(path) => {
-                    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                    let file: ActionsFile = serde_json::from_str(&text)
-                        .with_context(|| format!("parsing {} (expected [[x, y], ...] or {{\"actions\": [[x, y], ...]}})", path.display()))?;
+                    let text = std::fs::read_to_string(path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    let file: ActionsFile = serde_json::from_str(&text).with_context(|| {
+                        format!(
+                            "parsing {} (expected [[x, y], ...] or {{\"actions\": [[x, y], ...]}})",
+                            path.display()
+                        )
+                    })?;
                     let (ActionsFile::Bare(rows) | ActionsFile::Wrapped { actions: rows }) = file;
                     actions_of(&rows)?
                 }
                 None => Vec::new(),
             };
-            let scenes = seed_episode(&engine, seed, &actions)?;
+            // Episode sources: a seed (+ actions) here; a dataset episode can be added beside it.
+            let scenes = match seed {
+                Some(seed) => seed_episode(&engine, seed, &actions)?,
+                None => bail!("--seed is required (the episode to render starts from its reset)"),
+            };
             let bytes = if ext.as_deref() == Some("png") {
-                encode_png(&render(scenes.last().expect("at least the start frame"), size))?
+                encode_png(&render(
+                    scenes.last().expect("at least the start frame"),
+                    size,
+                ))?
             } else {
                 encode_gif(&scenes, size, fps)?
             };
             io::write_atomic(&out, &bytes)?;
-            eprintln!("wrote {} ({} frames, {size}x{size})", out.display(), scenes.len());
+            eprintln!(
+                "wrote {} ({} frames, {size}x{size})",
+                out.display(),
+                scenes.len()
+            );
             Ok(())
         }
     }
@@ -230,7 +270,11 @@ fn seed_episode(engine: &EngineArg, seed: u32, actions: &[[f64; 2]]) -> Result<V
     let mut scenes = vec![Scene::from_state(&start.state, None)];
     for &a in actions {
         let r = env.step(a)?;
-        scenes.push(Scene { agent: r.obs.agent(), block: r.obs.block(), action: Some(a) });
+        scenes.push(Scene {
+            agent: r.obs.agent(),
+            block: r.obs.block(),
+            action: Some(a),
+        });
     }
     Ok(scenes)
 }

@@ -14,7 +14,13 @@ fn env_steps(c: &mut Criterion) {
     g.throughput(Throughput::Elements(1));
     let engines = [
         ("chipmunk", EnvParams::default()),
-        ("rapier", EnvParams { engine: Engine::Rapier, ..EnvParams::default() }),
+        (
+            "rapier",
+            EnvParams {
+                engine: Engine::Rapier,
+                ..EnvParams::default()
+            },
+        ),
     ];
     for (name, params) in engines {
         for kind in [Kind::Near, Kind::Push] {
@@ -45,7 +51,9 @@ fn rendering(c: &mut Criterion) {
     use pusht_sim::render::{Scene, render, render_observation};
     let scene = Scene::from_state(&[256.0, 400.0, 300.0, 250.0, 0.7], Some([250.0, 390.0]));
     c.bench_function("render_96", |b| b.iter(|| render(black_box(&scene), 96)));
-    c.bench_function("render_observation_96", |b| b.iter(|| render_observation(black_box(&scene), 96)));
+    c.bench_function("render_observation_96", |b| {
+        b.iter(|| render_observation(black_box(&scene), 96))
+    });
 }
 
 #[cfg(not(feature = "render"))]

@@ -18,7 +18,10 @@ fn main() -> Result<(), pusht_sim::SimError> {
         let cog = block.to_world([0.0, 45.0]);
         let to_goal = [GOAL_POSE.x - cog[0], GOAL_POSE.y - cog[1]];
         let d = to_goal[0].hypot(to_goal[1]).max(1e-9);
-        let behind = [cog[0] - 50.0 * to_goal[0] / d, cog[1] - 50.0 * to_goal[1] / d];
+        let behind = [
+            cog[0] - 50.0 * to_goal[0] / d,
+            cog[1] - 50.0 * to_goal[1] / d,
+        ];
         let agent = obs.agent();
         let (dx, dy) = (behind[0] - agent[0], behind[1] - agent[1]);
         let step = 20.0 / dx.hypot(dy).max(20.0);
@@ -36,14 +39,26 @@ fn main() -> Result<(), pusht_sim::SimError> {
             break;
         }
     }
-    println!("best coverage {best:.3}; keypoint observation {:?}", &env.keypoint_obs()[..4]);
+    println!(
+        "best coverage {best:.3}; keypoint observation {:?}",
+        &env.keypoint_obs()[..4]
+    );
     #[cfg(feature = "render")]
     {
         use pusht_sim::render::{Scene, encode_gif};
-        let scenes: Vec<Scene> =
-            frames.iter().map(|(o, a)| Scene { agent: o.agent(), block: o.block(), action: Some(*a) }).collect();
+        let scenes: Vec<Scene> = frames
+            .iter()
+            .map(|(o, a)| Scene {
+                agent: o.agent(),
+                block: o.block(),
+                action: Some(*a),
+            })
+            .collect();
         let gif = encode_gif(&scenes, 192, 10)?;
-        std::fs::write("rollout.gif", gif).map_err(|e| pusht_sim::SimError::Io { path: "rollout.gif".into(), source: e })?;
+        std::fs::write("rollout.gif", gif).map_err(|e| pusht_sim::SimError::Io {
+            path: "rollout.gif".into(),
+            source: e,
+        })?;
         println!("wrote rollout.gif ({} frames)", scenes.len());
     }
     Ok(())

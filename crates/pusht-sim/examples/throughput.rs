@@ -2,16 +2,32 @@
 //!
 //! `cargo run --release -p pusht-sim --example throughput [-- STEPS]`
 
-use pusht_sim::{Engine, EnvParams};
 use pusht_sim::workload::{Kind, Workload};
+use pusht_sim::{Engine, EnvParams};
 use std::time::Instant;
 
 fn main() {
-    let n: u64 = std::env::args().nth(1).map(|s| s.parse().expect("STEPS")).unwrap_or(200_000);
+    let n: u64 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse().expect("STEPS"))
+        .unwrap_or(200_000);
     let configs = [
         ("chipmunk", EnvParams::default()),
-        ("rapier", EnvParams { engine: Engine::Rapier, ..EnvParams::default() }),
-        ("rapier-no-shortcut", EnvParams { engine: Engine::Rapier, shortcut: false, ..EnvParams::default() }),
+        (
+            "rapier",
+            EnvParams {
+                engine: Engine::Rapier,
+                ..EnvParams::default()
+            },
+        ),
+        (
+            "rapier-no-shortcut",
+            EnvParams {
+                engine: Engine::Rapier,
+                shortcut: false,
+                ..EnvParams::default()
+            },
+        ),
     ];
     for (name, params) in configs {
         for kind in [Kind::Near, Kind::Push] {

@@ -13,7 +13,7 @@
 //! assert_eq!(reward(0.5), 0.5 / 0.95);
 //! ```
 
-use crate::geometry::{LOCAL_VERTICES, Pose, T_AREA, GOAL_POSE, vertices};
+use crate::geometry::{GOAL_POSE, LOCAL_VERTICES, Pose, T_AREA, vertices};
 use std::sync::LazyLock;
 
 /// Coverage above which an episode counts as a success (strict `>`), as in the reference.
@@ -32,8 +32,22 @@ fn cross(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
 }
 
+/// Axis-aligned bounds `[min x, max x, min y, max y]` of a quadrilateral.
+fn bounds(q: &[[f64; 2]]) -> [f64; 4] {
+    let mut b = [q[0][0], q[0][0], q[0][1], q[0][1]];
+    for p in &q[1..4] {
+        b = [b[0].min(p[0]), b[1].max(p[0]), b[2].min(p[1]), b[3].max(p[1])];
+    }
+    b
+}
+
 /// Area of the intersection of two positively oriented convex quadrilaterals.
 fn quad_intersection_area(subject: &[[f64; 2]], clip: &[[f64; 2]]) -> f64 {
+    // Disjoint bounding boxes: no overlap (exact, and the common case away from the goal).
+    let (bs, bc) = (bounds(subject), bounds(clip));
+    if bs[1] <= bc[0] || bc[1] <= bs[0] || bs[3] <= bc[2] || bc[3] <= bs[2] {
+        return 0.0;
+    }
     let mut a = [[0.0; 2]; MAX_CLIP];
     let mut b = [[0.0; 2]; MAX_CLIP];
     a[..4].copy_from_slice(subject);
@@ -49,7 +63,10 @@ fn quad_intersection_area(subject: &[[f64; 2]], clip: &[[f64; 2]]) -> f64 {
             if (dc >= 0.0) != (dp >= 0.0) {
                 // The edge prev → cur crosses the clip line: keep the crossing point.
                 let t = dp / (dp - dc);
-                b[m] = [prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])];
+                b[m] = [
+                    prev[0] + t * (cur[0] - prev[0]),
+                    prev[1] + t * (cur[1] - prev[1]),
+                ];
                 m += 1;
             }
             if dc >= 0.0 {

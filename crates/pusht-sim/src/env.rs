@@ -1,10 +1,11 @@
-//! `PushTEnv`: the Push-T environment of gym-pusht / diffusion_policy on a rapier2d contact solver.
+//! `PushTEnv`: the Push-T environment of gym-pusht / diffusion_policy.
 //!
 //! One `step(action)` runs 10 substeps of 10 ms. Before each substep the agent's velocity follows
 //! the PD law `v += (100·(target − p) − 20·v)·0.01` (semi-implicit Euler, the reference's exact
 //! operation order in `f64`); the agent is kinematic, so contacts never slow it. The block is
 //! quasi-static: pymunk's `damping = 0` zeroes its velocity before every solve, so it only moves
 //! while pushed. The action is an absolute target position and is not clipped (as in the reference).
+//! The contacts are solved by the engine chosen in [`EnvParams::engine`] (see the crate docs).
 //!
 //! ```
 //! use pusht_sim::{EnvParams, PushTEnv};
@@ -15,13 +16,12 @@
 //! assert!(r.coverage >= 0.0 && !r.truncated);
 //! ```
 
+use crate::chipmunk::{Block, Space};
 use crate::coverage::{coverage, is_success, reward};
 use crate::error::{Result, check_finite};
 use crate::geometry::{BLOCK_COG, Pose, keypoints, vertices, wrap_angle};
 use crate::legacy_rng::LegacyRng;
-use crate::params::{ContactTiming, EnvParams, ValidEnvParams};
-use crate::chipmunk::{Block, Space};
-use crate::params::Engine;
+use crate::params::{ContactTiming, Engine, EnvParams, ValidEnvParams};
 use crate::rapier_engine::{RapierBlock, integration_parameters, needs_solve};
 use rapier2d::prelude::{IntegrationParameters, PhysicsPipeline};
 
@@ -108,9 +108,11 @@ pub struct StepResult {
     /// The episode reached its step limit (`EnvParams::max_episode_steps`); stepping further keeps
     /// simulating and keeps this true.
     pub truncated: bool,
-    /// Contact points (agent–block and block–wall) that carried a normal impulse, summed over the 10
-    /// substeps. pymunk's raw count (`n_contact_points`) also counts touching points without impulse;
-    /// diffusion_policy stores `ceil(count / 10)` in `data/n_contacts`.
+    /// Contact points of the solved contacts (agent–block and block–wall), summed over the 10
+    /// substeps. With the Chipmunk engine this is gym-pusht's raw `n_contact_points` (the
+    /// `len(arbiter.contact_point_set.points)` of every post-solve callback); with the rapier engine
+    /// it counts rapier's points that carried a normal impulse. diffusion_policy stores
+    /// `ceil(count / 10)` in `data/n_contacts`.
     pub n_contacts: u32,
 }
 
@@ -230,7 +232,10 @@ impl PushTEnv {
                 last_action: None,
             },
         };
-        env.sim.body = env.fresh_body(placed_block(&[256.0, 400.0, 256.0, 300.0, 0.0], ResetOrder::Exact));
+        env.sim.body = env.fresh_body(placed_block(
+            &[256.0, 400.0, 256.0, 300.0, 0.0],
+            ResetOrder::Exact,
+        ));
         Ok(env)
     }
 
@@ -352,7 +357,13 @@ impl PushTEnv {
     pub fn obs(&self) -> Obs {
         let b = &self.block_pose();
         Obs {
-            state: [self.sim.agent[0], self.sim.agent[1], b.x, b.y, wrap_angle(b.angle)],
+            state: [
+                self.sim.agent[0],
+                self.sim.agent[1],
+                b.x,
+                b.y,
+                wrap_angle(b.angle),
+            ],
             angle_raw: b.angle,
         }
     }
@@ -434,4 +445,3 @@ impl PushTEnv {
         self.sim.clone_from(&snap.0);
     }
 }
-

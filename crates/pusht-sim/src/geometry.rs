@@ -149,7 +149,10 @@ mod tests {
             [160.541, 330.246],
         ];
         for (g, w) in vertices(&GOAL_POSE).iter().zip(want) {
-            assert!((g[0] - w[0]).abs() < 1e-3 && (g[1] - w[1]).abs() < 1e-3, "{g:?} vs {w:?}");
+            assert!(
+                (g[0] - w[0]).abs() < 1e-3 && (g[1] - w[1]).abs() < 1e-3,
+                "{g:?} vs {w:?}"
+            );
         }
     }
 

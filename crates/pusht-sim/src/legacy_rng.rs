@@ -163,7 +163,13 @@ mod tests {
         let got: Vec<u32> = (0..5).map(|_| rs.next_u32()).collect();
         assert_eq!(
             got,
-            [2_357_136_044, 2_546_248_239, 3_071_714_933, 3_626_093_760, 2_588_848_963]
+            [
+                2_357_136_044,
+                2_546_248_239,
+                3_071_714_933,
+                3_626_093_760,
+                2_588_848_963
+            ]
         );
         let mut rs = LegacyRng::new(5489);
         let got: Vec<u32> = (0..3).map(|_| rs.next_u32()).collect();
@@ -174,7 +180,10 @@ mod tests {
     fn random_sample_and_randn_match_numpy() {
         let mut rs = LegacyRng::new(42);
         let u: Vec<f64> = (0..3).map(|_| rs.random_sample()).collect();
-        assert_eq!(u, [0.3745401188473625, 0.9507143064099162, 0.7319939418114051]);
+        assert_eq!(
+            u,
+            [0.3745401188473625, 0.9507143064099162, 0.7319939418114051]
+        );
         let mut rs = LegacyRng::new(42);
         let g: Vec<f64> = (0..5).map(|_| rs.randn()).collect();
         assert_eq!(

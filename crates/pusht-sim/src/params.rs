@@ -44,8 +44,10 @@ pub struct EnvParams {
     /// Integration order of block and contacts (default [`ContactTiming::Lagged`], the closer
     /// match to gym-pusht).
     pub timing: ContactTiming,
-    /// Skip rapier for substeps in which the agent cannot reach the block and the block is away
-    /// from the walls (exact: identical results, much faster). Default true.
+    /// Exact shortcut: skip the contact solve of substeps in which the agent cannot reach the
+    /// block and the block is at rest away from the walls (Chipmunk engine: only the broad phase is
+    /// kept up to date; rapier engine: rapier is not stepped). Identical results (tested bit for
+    /// bit), faster. Default true.
     pub shortcut: bool,
     /// rapier's `length_unit` (pixels per "metre" of its internal tolerances). Default 2, chosen by
     /// replaying the golden rollouts (1, 2, 4, 10, 30, 100 tried): rapier's prediction distance is
@@ -123,11 +125,26 @@ mod tests {
     #[test]
     fn defaults_are_valid_and_bad_values_named() {
         assert!(EnvParams::default().check().is_ok());
-        let e = EnvParams { max_episode_steps: 0, ..Default::default() }.check().unwrap_err();
+        let e = EnvParams {
+            max_episode_steps: 0,
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
         assert!(e.to_string().contains("max_episode_steps"));
-        let e = EnvParams { length_unit: f32::NAN, ..Default::default() }.check().unwrap_err();
+        let e = EnvParams {
+            length_unit: f32::NAN,
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
         assert!(e.to_string().contains("length_unit"));
-        let e = EnvParams { solver_iterations: 0, ..Default::default() }.check().unwrap_err();
+        let e = EnvParams {
+            solver_iterations: 0,
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
         assert!(e.to_string().contains("solver_iterations"));
     }
 }

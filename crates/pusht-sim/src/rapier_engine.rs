@@ -14,7 +14,9 @@
 //! history), no gravity, `dt = 0.01`.
 
 use crate::env::DT;
-use crate::geometry::{AGENT_RADIUS, BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose, WALLS, WALL_RADIUS};
+use crate::geometry::{
+    AGENT_RADIUS, BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose, WALL_RADIUS, WALLS,
+};
 use crate::params::{ContactTiming, EnvParams};
 use rapier2d::glamx::{Pose2, Rot2, Vec2};
 use rapier2d::prelude::*;
@@ -58,7 +60,13 @@ fn v2(p: [f64; 2]) -> Vec2 {
 #[inline]
 fn pose32(p: &Pose) -> Pose2 {
     let (s, c) = p.angle.sin_cos();
-    Pose2::from_parts(v2([p.x, p.y]), Rot2 { re: c as f32, im: s as f32 })
+    Pose2::from_parts(
+        v2([p.x, p.y]),
+        Rot2 {
+            re: c as f32,
+            im: s as f32,
+        },
+    )
 }
 
 impl World {
@@ -204,7 +212,10 @@ impl World {
 }
 
 /// rapier integration parameters for the pixel world.
-pub(crate) fn integration_parameters(length_unit: f32, solver_iterations: usize) -> IntegrationParameters {
+pub(crate) fn integration_parameters(
+    length_unit: f32,
+    solver_iterations: usize,
+) -> IntegrationParameters {
     IntegrationParameters {
         dt: DT as f32,
         length_unit,
@@ -266,7 +277,12 @@ pub(crate) struct RapierBlock {
 impl RapierBlock {
     /// A block at rest at `block`, its world to be built at the first solve.
     pub fn new(block: Pose) -> Self {
-        Self { block, pending: [0.0; 3], world: None, stale: true }
+        Self {
+            block,
+            pending: [0.0; 3],
+            world: None,
+            stale: true,
+        }
     }
 
     /// One substep. `before` is the agent position at the start of the substep, `v` its velocity.
@@ -302,7 +318,9 @@ impl RapierBlock {
                 self.world = None;
             }
             let block = self.block;
-            let world = self.world.get_or_insert_with(|| World::new(detect_at, &block));
+            let world = self
+                .world
+                .get_or_insert_with(|| World::new(detect_at, &block));
             let solve = world.solve(pipeline, ip, detect_at, v, &block);
             contacts = solve.contacts;
             match params.timing {

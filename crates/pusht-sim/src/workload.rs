@@ -56,7 +56,15 @@ impl Workload {
     pub fn new(kind: Kind, params: EnvParams) -> Result<Self> {
         let mut env = PushTEnv::new(params)?;
         env.reset(0);
-        Ok(Self { env, kind, rng: LegacyRng::new(0), seed: 0, steps: 0, last: None, coverage_sum: 0.0 })
+        Ok(Self {
+            env,
+            kind,
+            rng: LegacyRng::new(0),
+            seed: 0,
+            steps: 0,
+            last: None,
+            coverage_sum: 0.0,
+        })
     }
 
     /// One environment step (and a reset after every 300).
@@ -66,7 +74,10 @@ impl Workload {
             Kind::Near => (20.0, [s[0], s[1]]),
             Kind::Push => (30.0, [s[2], s[3]]),
         };
-        let action = [base[0] + sd * self.rng.randn(), base[1] + sd * self.rng.randn()];
+        let action = [
+            base[0] + sd * self.rng.randn(),
+            base[1] + sd * self.rng.randn(),
+        ];
         let r = self.env.step(action).expect("finite action");
         self.coverage_sum += r.coverage;
         self.steps += 1;

@@ -9,8 +9,15 @@ use pusht_sim::{ContactTiming, Engine, EnvParams, LegacyRng, PushTEnv, StepResul
 fn engines() -> Vec<EnvParams> {
     vec![
         EnvParams::default(),
-        EnvParams { engine: Engine::Rapier, ..EnvParams::default() },
-        EnvParams { engine: Engine::Rapier, timing: ContactTiming::Immediate, ..EnvParams::default() },
+        EnvParams {
+            engine: Engine::Rapier,
+            ..EnvParams::default()
+        },
+        EnvParams {
+            engine: Engine::Rapier,
+            timing: ContactTiming::Immediate,
+            ..EnvParams::default()
+        },
     ]
 }
 
@@ -19,7 +26,8 @@ fn run(env: &mut PushTEnv, rng: &mut LegacyRng, n: usize) -> Vec<StepResult> {
     (0..n)
         .map(|_| {
             let s = env.state();
-            env.step([s[2] + 30.0 * rng.randn(), s[3] + 30.0 * rng.randn()]).unwrap()
+            env.step([s[2] + 30.0 * rng.randn(), s[3] + 30.0 * rng.randn()])
+                .unwrap()
         })
         .collect()
 }
@@ -43,7 +51,10 @@ fn same_seed_and_actions_are_bit_identical() {
         let ra = run(&mut a, &mut LegacyRng::new(1), 150);
         let rb = run(&mut b, &mut LegacyRng::new(1), 150);
         assert_eq!(bits(&ra), bits(&rb), "{:?}", p.engine);
-        assert!(ra.iter().any(|r| r.n_contacts > 0), "the workload must push the block");
+        assert!(
+            ra.iter().any(|r| r.n_contacts > 0),
+            "the workload must push the block"
+        );
     }
 }
 
@@ -72,7 +83,9 @@ fn another_thread_gives_the_same_trajectory() {
     let mut env = PushTEnv::new(EnvParams::default()).unwrap();
     env.reset(11);
     let here = run(&mut env.clone(), &mut LegacyRng::new(4), 60);
-    let there = std::thread::spawn(move || run(&mut env, &mut LegacyRng::new(4), 60)).join().unwrap();
+    let there = std::thread::spawn(move || run(&mut env, &mut LegacyRng::new(4), 60))
+        .join()
+        .unwrap();
     assert_eq!(bits(&here), bits(&there));
 }
 
@@ -80,8 +93,22 @@ fn another_thread_gives_the_same_trajectory() {
 fn exact_shortcut_is_bit_identical_to_always_solving() {
     for p in engines() {
         for kind in [Kind::Near, Kind::Push] {
-            let mut fast = Workload::new(kind, EnvParams { shortcut: true, ..p.clone() }).unwrap();
-            let mut slow = Workload::new(kind, EnvParams { shortcut: false, ..p.clone() }).unwrap();
+            let mut fast = Workload::new(
+                kind,
+                EnvParams {
+                    shortcut: true,
+                    ..p.clone()
+                },
+            )
+            .unwrap();
+            let mut slow = Workload::new(
+                kind,
+                EnvParams {
+                    shortcut: false,
+                    ..p.clone()
+                },
+            )
+            .unwrap();
             for i in 0..1500 {
                 fast.step();
                 slow.step();

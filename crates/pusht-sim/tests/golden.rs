@@ -21,24 +21,41 @@ struct Replay {
 
 fn replay(params: EnvParams, r: &Value) -> Replay {
     let mut env = PushTEnv::new(params).unwrap();
-    let order = if r["order"] == "exact" { ResetOrder::Exact } else { ResetOrder::Legacy };
+    let order = if r["order"] == "exact" {
+        ResetOrder::Exact
+    } else {
+        ResetOrder::Legacy
+    };
     let init = env.reset_to_state(f64s::<5>(&r["init"]), order).unwrap();
     let want_init = f64s::<5>(r["result"].get("init_state").unwrap_or(&r["init_state"]));
-    let init_err = (0..5).map(|i| (init.state[i] - want_init[i]).abs()).fold(0.0, f64::max);
-    let mut out = Replay { errors: vec![], contacts: vec![], agent_max: 0.0, init_err };
+    let init_err = (0..5)
+        .map(|i| (init.state[i] - want_init[i]).abs())
+        .fold(0.0, f64::max);
+    let mut out = Replay {
+        errors: vec![],
+        contacts: vec![],
+        agent_max: 0.0,
+        init_err,
+    };
     for (a, g) in actions(r).iter().zip(steps(r)) {
         let st = env.step(*a).unwrap();
         let s = st.obs.state;
         let gs = f64s::<5>(&g["state"]);
-        out.errors.push(((s[2] - gs[2]).hypot(s[3] - gs[3]), angle_diff(s[4], gs[4])));
-        out.contacts.push((st.n_contacts, g["n_contacts_raw"].as_u64().unwrap()));
-        out.agent_max = out.agent_max.max((s[0] - gs[0]).abs()).max((s[1] - gs[1]).abs());
+        out.errors
+            .push(((s[2] - gs[2]).hypot(s[3] - gs[3]), angle_diff(s[4], gs[4])));
+        out.contacts
+            .push((st.n_contacts, g["n_contacts_raw"].as_u64().unwrap()));
+        out.agent_max = out
+            .agent_max
+            .max((s[0] - gs[0]).abs())
+            .max((s[1] - gs[1]).abs());
     }
     out
 }
 
 fn max_err(e: &[(f64, f64)]) -> (f64, f64) {
-    e.iter().fold((0.0, 0.0), |m, &(p, a)| (m.0.max(p), m.1.max(a)))
+    e.iter()
+        .fold((0.0, 0.0), |m, &(p, a)| (m.0.max(p), m.1.max(a)))
 }
 
 #[test]
@@ -47,14 +64,35 @@ fn chipmunk_engine_matches_golden_rollouts() {
         let rep = replay(EnvParams::default(), &r);
         // The agent is pure kinematics in f64 with pymunk's operation order: bit-identical.
         assert_eq!(rep.agent_max, 0.0, "seed {}: agent differs", r["seed"]);
-        assert!(rep.init_err < 1e-9, "seed {}: first observation off by {}", r["seed"], rep.init_err);
+        assert!(
+            rep.init_err < 1e-9,
+            "seed {}: first observation off by {}",
+            r["seed"],
+            rep.init_err
+        );
         let (px20, rad20) = max_err(&rep.errors[..20]);
-        assert!(px20 < 1e-4 && rad20 < 1e-6, "seed {}: first 20 steps {px20} px {rad20} rad", r["seed"]);
+        assert!(
+            px20 < 1e-4 && rad20 < 1e-6,
+            "seed {}: first 20 steps {px20} px {rad20} rad",
+            r["seed"]
+        );
         let (px, rad) = max_err(&rep.errors);
-        assert!(px < 1e-3 && rad < 1e-5, "seed {}: 300 steps {px} px {rad} rad", r["seed"]);
+        assert!(
+            px < 1e-3 && rad < 1e-5,
+            "seed {}: 300 steps {px} px {rad} rad",
+            r["seed"]
+        );
         // Contact points of the solved arbiters, as gym-pusht's post-solve callback counts them.
-        let same = rep.contacts.iter().filter(|(a, b)| u64::from(*a) == *b).count();
-        assert!(same >= 299, "seed {}: n_contacts agree on {same}/300 steps", r["seed"]);
+        let same = rep
+            .contacts
+            .iter()
+            .filter(|(a, b)| u64::from(*a) == *b)
+            .count();
+        assert!(
+            same >= 299,
+            "seed {}: n_contacts agree on {same}/300 steps",
+            r["seed"]
+        );
     }
 }
 
@@ -64,11 +102,19 @@ fn rapier_engine_is_within_the_issue_tolerance() {
     // within 1 px / 0.02 rad. (Immediate timing reaches 1.01 px on seed 100001; see the crate docs.)
     for timing in [ContactTiming::Lagged] {
         for r in golden() {
-            let params = EnvParams { engine: Engine::Rapier, timing, ..EnvParams::default() };
+            let params = EnvParams {
+                engine: Engine::Rapier,
+                timing,
+                ..EnvParams::default()
+            };
             let rep = replay(params, &r);
             assert_eq!(rep.agent_max, 0.0);
             let (px, rad) = max_err(&rep.errors[..20]);
-            assert!(px < 1.0 && rad < 0.02, "{timing:?} seed {}: {px} px {rad} rad", r["seed"]);
+            assert!(
+                px < 1.0 && rad < 0.02,
+                "{timing:?} seed {}: {px} px {rad} rad",
+                r["seed"]
+            );
         }
     }
 }
@@ -79,16 +125,33 @@ fn chipmunk_engine_matches_wall_corner_and_overlap_cases() {
         let name = r["name"].as_str().unwrap().to_string();
         let rep = replay(EnvParams::default(), &r);
         assert_eq!(rep.agent_max, 0.0, "{name}");
-        assert!(rep.init_err < 1e-9, "{name}: first observation off by {}", rep.init_err);
+        assert!(
+            rep.init_err < 1e-9,
+            "{name}: first observation off by {}",
+            rep.init_err
+        );
         // Closed-loop random pushing spins the block through unstable contacts: rounding-level
         // differences grow there, so only its first 40 steps are held to the tight bound.
-        let n = if name == "random_push" { 40 } else { rep.errors.len() };
+        let n = if name == "random_push" {
+            40
+        } else {
+            rep.errors.len()
+        };
         let (px, rad) = max_err(&rep.errors[..n]);
-        assert!(px < 1e-3 && rad < 1e-5, "{name}: {n} steps {px} px {rad} rad");
+        assert!(
+            px < 1e-3 && rad < 1e-5,
+            "{name}: {n} steps {px} px {rad} rad"
+        );
         // A block resting on a wall keeps a contact at distance ~0, where rounding decides
         // whether it is counted: counts agree on most, not all, steps there.
-        let same = rep.contacts[..n].iter().filter(|(a, b)| u64::from(*a) == *b).count();
-        assert!(same * 10 >= n * 9, "{name}: n_contacts agree on {same}/{n} steps");
+        let same = rep.contacts[..n]
+            .iter()
+            .filter(|(a, b)| u64::from(*a) == *b)
+            .count();
+        assert!(
+            same * 10 >= n * 9,
+            "{name}: n_contacts agree on {same}/{n} steps"
+        );
     }
 }
 
@@ -116,7 +179,10 @@ fn vertices_match_gym_pusht_keypoints() {
             let want = f64s::<16>(&g["keypoints"]);
             let got = vertices(&Pose::new(s[2], s[3], g["angle_raw"].as_f64().unwrap()));
             for i in 0..8 {
-                assert!((got[i][0] - want[2 * i]).abs() < 1e-9 && (got[i][1] - want[2 * i + 1]).abs() < 1e-9);
+                assert!(
+                    (got[i][0] - want[2 * i]).abs() < 1e-9
+                        && (got[i][1] - want[2 * i + 1]).abs() < 1e-9
+                );
             }
         }
     }
@@ -125,8 +191,13 @@ fn vertices_match_gym_pusht_keypoints() {
 #[test]
 fn step_flags_follow_coverage() {
     let r = &golden()[1];
-    let mut env = PushTEnv::new(EnvParams { max_episode_steps: 250, ..EnvParams::default() }).unwrap();
-    env.reset_to_state(f64s::<5>(&r["init"]), ResetOrder::Legacy).unwrap();
+    let mut env = PushTEnv::new(EnvParams {
+        max_episode_steps: 250,
+        ..EnvParams::default()
+    })
+    .unwrap();
+    env.reset_to_state(f64s::<5>(&r["init"]), ResetOrder::Legacy)
+        .unwrap();
     for (k, a) in actions(r).iter().enumerate() {
         let st = env.step(*a).unwrap();
         assert_eq!(st.coverage, coverage(&st.obs.block()));

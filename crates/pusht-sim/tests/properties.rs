@@ -10,8 +10,9 @@ fn pose() -> impl Strategy<Value = Pose> {
 }
 
 fn near_goal() -> impl Strategy<Value = Pose> {
-    (-40.0f64..40.0, -40.0f64..40.0, -1.0f64..1.0)
-        .prop_map(|(dx, dy, da)| Pose::new(GOAL_POSE.x + dx, GOAL_POSE.y + dy, GOAL_POSE.angle + da))
+    (-40.0f64..40.0, -40.0f64..40.0, -1.0f64..1.0).prop_map(|(dx, dy, da)| {
+        Pose::new(GOAL_POSE.x + dx, GOAL_POSE.y + dy, GOAL_POSE.angle + da)
+    })
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -64,11 +65,21 @@ proptest! {
 #[test]
 fn goal_pose_is_fully_covered() {
     for k in -2..=2 {
-        let c = coverage(&Pose::new(GOAL_POSE.x, GOAL_POSE.y, GOAL_POSE.angle + f64::from(k) * TAU));
+        let c = coverage(&Pose::new(
+            GOAL_POSE.x,
+            GOAL_POSE.y,
+            GOAL_POSE.angle + f64::from(k) * TAU,
+        ));
         assert!((c - 1.0).abs() < 1e-12, "{c}");
     }
     // Shifting away from the goal loses coverage monotonically.
-    let shifted = |d: f64| coverage(&Pose::new(GOAL_POSE.x + d, GOAL_POSE.y - d, GOAL_POSE.angle));
+    let shifted = |d: f64| {
+        coverage(&Pose::new(
+            GOAL_POSE.x + d,
+            GOAL_POSE.y - d,
+            GOAL_POSE.angle,
+        ))
+    };
     let c: Vec<f64> = [0.0, 0.5, 1.0, 2.0, 4.0, 8.0].map(shifted).to_vec();
     assert!(c.windows(2).all(|w| w[1] < w[0]), "{c:?}");
 }

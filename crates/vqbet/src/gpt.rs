@@ -89,6 +89,7 @@ pub struct GptCache<T> {
     d_att: Vec<T>,
     d_big: Vec<T>,
     d_ln_big: Vec<T>,
+    transposed: Vec<T>,
 }
 
 impl Gpt {
@@ -310,6 +311,7 @@ impl Gpt {
             d_big,
             d_ln_big,
             emb_mask,
+            transposed,
             ..
         } = c;
         let dh = &mut dh[..rows * d];
@@ -320,6 +322,7 @@ impl Gpt {
             &d_out[..rows * self.output_dim()],
             Some((&mut d_ln[..], Accum::Replace)),
             rows,
+            transposed,
         );
         self.ln_f
             .backward(p, g, d_ln, lnf_xhat, lnf_rstd, dh, Accum::Replace, rows);
@@ -339,6 +342,7 @@ impl Gpt {
                 dy,
                 Some((&mut d_big[..], Accum::Replace)),
                 rows,
+                transposed,
             );
             gelu_backward(&bc.fc_pre, d_big);
             b.c_fc.backward(
@@ -348,6 +352,7 @@ impl Gpt {
                 d_big,
                 Some((&mut d_ln[..], Accum::Replace)),
                 rows,
+                transposed,
             );
             b.ln_2
                 .backward(p, g, d_ln, &bc.ln2_xhat, &bc.ln2_rstd, dh, Accum::Add, rows);
@@ -366,6 +371,7 @@ impl Gpt {
                 dy,
                 Some((&mut d_att[..], Accum::Replace)),
                 rows,
+                transposed,
             );
             let dqkv = &mut d_ln_big[..rows * 3 * d];
             let mask = if drop { Some(&bc.att_mask[..]) } else { None };
@@ -378,6 +384,7 @@ impl Gpt {
                 dqkv,
                 Some((&mut d_ln[..], Accum::Replace)),
                 rows,
+                transposed,
             );
             b.ln_1
                 .backward(p, g, d_ln, &bc.ln1_xhat, &bc.ln1_rstd, dh, Accum::Add, rows);
@@ -387,7 +394,7 @@ impl Gpt {
         }
         self.wpe.backward(g, dh, seqs, t);
         self.wte
-            .backward(p, g, &x[..rows * OBS_DIM], dh, None, rows);
+            .backward(p, g, &x[..rows * OBS_DIM], dh, None, rows, transposed);
     }
 }
 

@@ -105,16 +105,21 @@ impl<T: Float> Adam<T> {
     }
 }
 
-/// Global L2 norm of `grads`, summed in `f64` over fixed chunks in a fixed order.
-pub fn grad_norm<T: Float>(grads: &[T]) -> f64 {
-    let partial: Vec<f64> = grads.par_chunks(CHUNK).map(crate::tensor::sum_sq).collect();
-    partial.iter().sum::<f64>().sqrt()
+/// Global L2 norm of `grads`: `f64` sums of fixed chunks (in parallel, into `partials`), added in
+/// chunk order, so the result does not depend on the thread count.
+pub fn grad_norm<T: Float>(grads: &[T], partials: &mut Vec<f64>) -> f64 {
+    partials.resize(grads.len().div_ceil(CHUNK), 0.0);
+    partials
+        .par_iter_mut()
+        .zip(grads.par_chunks(CHUNK))
+        .for_each(|(p, c)| *p = crate::tensor::sum_sq(c));
+    partials.iter().sum::<f64>().sqrt()
 }
 
 /// Scales `grads` so that their norm is at most `max_norm` (PyTorch `clip_grad_norm_`); returns the
 /// norm before clipping. `max_norm = 0` disables clipping.
-pub fn clip_grad_norm<T: Float>(grads: &mut [T], max_norm: f64) -> f64 {
-    let norm = grad_norm(grads);
+pub fn clip_grad_norm<T: Float>(grads: &mut [T], max_norm: f64, partials: &mut Vec<f64>) -> f64 {
+    let norm = grad_norm(grads, partials);
     if max_norm > 0.0 && norm > max_norm {
         let s = T::from_f64(max_norm / (norm + 1e-6));
         grads
@@ -174,11 +179,11 @@ mod tests {
     #[test]
     fn clipping_caps_the_norm() {
         let mut g = vec![3.0f64, 4.0];
-        let n = clip_grad_norm(&mut g, 1.0);
+        let n = clip_grad_norm(&mut g, 1.0, &mut Vec::new());
         assert!((n - 5.0).abs() < 1e-12);
-        assert!((grad_norm(&g) - 1.0).abs() < 1e-6);
+        assert!((grad_norm(&g, &mut Vec::new()) - 1.0).abs() < 1e-6);
         let mut g = vec![0.3f64, 0.4];
-        clip_grad_norm(&mut g, 1.0);
+        clip_grad_norm(&mut g, 1.0, &mut Vec::new());
         assert_eq!(g, vec![0.3, 0.4]);
     }
 }

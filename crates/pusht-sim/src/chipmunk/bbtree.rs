@@ -49,7 +49,12 @@ impl BB {
         (fmax(self.r, o.r) - fmin(self.l, o.l)) * (fmax(self.t, o.t) - fmin(self.b, o.b))
     }
     fn merge(&self, o: &BB) -> BB {
-        BB { l: fmin(self.l, o.l), b: fmin(self.b, o.b), r: fmax(self.r, o.r), t: fmax(self.t, o.t) }
+        BB {
+            l: fmin(self.l, o.l),
+            b: fmin(self.b, o.b),
+            r: fmax(self.r, o.r),
+            t: fmax(self.t, o.t),
+        }
     }
     fn proximity(&self, o: &BB) -> f64 {
         (self.l + self.r - o.l - o.r).abs() + (self.b + self.t - o.b - o.t).abs()
@@ -82,7 +87,20 @@ struct Node {
     pairs: u8,
 }
 
-const EMPTY_NODE: Node = Node { obj: NONE, bb: BB { l: 0.0, b: 0.0, r: 0.0, t: 0.0 }, parent: NONE, a: NONE, b: NONE, stamp: 0, pairs: NONE };
+const EMPTY_NODE: Node = Node {
+    obj: NONE,
+    bb: BB {
+        l: 0.0,
+        b: 0.0,
+        r: 0.0,
+        t: 0.0,
+    },
+    parent: NONE,
+    a: NONE,
+    b: NONE,
+    stamp: 0,
+    pairs: NONE,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Thread {
@@ -97,7 +115,11 @@ struct Pair {
     b: Thread,
 }
 
-const EMPTY_THREAD: Thread = Thread { prev: NONE, leaf: NONE, next: NONE };
+const EMPTY_THREAD: Thread = Thread {
+    prev: NONE,
+    leaf: NONE,
+    next: NONE,
+};
 
 /// The static and dynamic trees of one Chipmunk space.
 #[derive(Clone, Debug, PartialEq)]
@@ -129,7 +151,10 @@ impl BBTree {
             nodes: [EMPTY_NODE; NODES],
             free_nodes: [0; NODES],
             n_free_nodes: 0,
-            pairs: [Pair { a: EMPTY_THREAD, b: EMPTY_THREAD }; PAIRS],
+            pairs: [Pair {
+                a: EMPTY_THREAD,
+                b: EMPTY_THREAD,
+            }; PAIRS],
             free_pairs: [0; PAIRS],
             n_free_pairs: 0,
             leaf: [NONE; LEAVES],
@@ -196,13 +221,25 @@ impl BBTree {
     fn node_new(&mut self, a: u8, b: u8) -> u8 {
         let n = self.node_alloc();
         let bb = self.n(a).bb.merge(&self.n(b).bb);
-        *self.nm(n) = Node { obj: NONE, bb, parent: NONE, a: NONE, b: NONE, stamp: 0, pairs: NONE };
+        *self.nm(n) = Node {
+            obj: NONE,
+            bb,
+            parent: NONE,
+            a: NONE,
+            b: NONE,
+            stamp: 0,
+            pairs: NONE,
+        };
         self.set_a(n, a);
         self.set_b(n, b);
         n
     }
     fn other(&self, node: u8, child: u8) -> u8 {
-        if self.n(node).a == child { self.n(node).b } else { self.n(node).a }
+        if self.n(node).a == child {
+            self.n(node).b
+        } else {
+            self.n(node).a
+        }
     }
     fn replace_child(&mut self, parent: u8, child: u8, value: u8) {
         if self.n(parent).a == child {
@@ -306,8 +343,16 @@ impl BBTree {
         let (next_a, next_b) = (self.n(a).pairs, self.n(b).pairs);
         let pair = self.pair_alloc();
         self.pairs[pair as usize] = Pair {
-            a: Thread { prev: NONE, leaf: a, next: next_a },
-            b: Thread { prev: NONE, leaf: b, next: next_b },
+            a: Thread {
+                prev: NONE,
+                leaf: a,
+                next: next_a,
+            },
+            b: Thread {
+                prev: NONE,
+                leaf: b,
+                next: next_b,
+            },
         };
         self.nm(a).pairs = pair;
         self.nm(b).pairs = pair;
@@ -321,7 +366,13 @@ impl BBTree {
 
     /// `MarkLeafQuery`: pairs `leaf` with the leaves of `subtree` whose boxes overlap it; for
     /// `left == false` also reports them (`visit`).
-    fn mark_leaf_query(&mut self, subtree: u8, leaf: u8, left: bool, visit: &mut dyn FnMut(u8, u8)) {
+    fn mark_leaf_query(
+        &mut self,
+        subtree: u8,
+        leaf: u8,
+        left: bool,
+        visit: &mut dyn FnMut(u8, u8),
+    ) {
         if !self.n(leaf).bb.intersects(&self.n(subtree).bb) {
             return;
         }
@@ -384,7 +435,15 @@ impl BBTree {
 
     fn new_leaf(&mut self, id: u8, bb: BB) -> u8 {
         let n = self.node_alloc();
-        *self.nm(n) = Node { obj: id, bb, parent: NONE, a: NONE, b: NONE, stamp: 0, pairs: NONE };
+        *self.nm(n) = Node {
+            obj: id,
+            bb,
+            parent: NONE,
+            a: NONE,
+            b: NONE,
+            stamp: 0,
+            pairs: NONE,
+        };
         self.leaf[id as usize] = n;
         n
     }
@@ -425,7 +484,12 @@ impl BBTree {
     /// `cpBBTreeReindexQuery`: updates the dynamic leaves (in `cpHashSet` order of the shape ids
     /// 4, 5, 6 in a 5-bin table: bar, stem, agent) and reports every candidate pair in Chipmunk's
     /// order. `bbs` are the current shape boxes and `vels` the body velocities of agent, bar, stem.
-    pub fn reindex_query(&mut self, bbs: [BB; 3], vels: [[f64; 2]; 3], visit: &mut dyn FnMut(u8, u8)) {
+    pub fn reindex_query(
+        &mut self,
+        bbs: [BB; 3],
+        vels: [[f64; 2]; 3],
+        visit: &mut dyn FnMut(u8, u8),
+    ) {
         for id in [BAR, STEM, AGENT] {
             let k = (id - AGENT) as usize;
             self.leaf_update(id, bbs[k], vels[k]);

@@ -22,9 +22,14 @@
 //! agree to rounding); wall contacts follow Chipmunk's `ContactPoints` clipping exactly.
 
 mod bbtree;
+mod collide;
 
-use crate::geometry::{AGENT_RADIUS, BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose, WALLS, WALL_RADIUS};
-use bbtree::{AGENT, BAR, BB, BBTree, STEM};
+use crate::geometry::{BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose};
+use bbtree::{AGENT, BAR, BBTree, STEM};
+use collide::{
+    PLANE_N, POLY, Transform, add, circle_bb, circle_poly, cross, dot, fmax, fmin, perp, poly_bb,
+    scale, sub, wall_bb, wall_poly,
+};
 
 /// Chipmunk's `collisionSlop` as pymunk sets it (`0.1f`, a C float).
 const SLOP: f64 = 0.1f32 as f64;
@@ -36,60 +41,6 @@ const PERSISTENCE: u64 = 3;
 /// `collisionBias = (1 − 0.1f)^60` (pymunk's default, with Chipmunk's float literal).
 fn collision_bias() -> f64 {
     (1.0 - 0.1f32 as f64).powf(60.0)
-}
-
-/// Local rectangles of the two block polygons: `[x0, x1, y0, y1]` (bar, stem).
-const RECTS: [[f64; 4]; 2] = [[-60.0, 60.0, 0.0, 30.0], [-15.0, 15.0, 30.0, 120.0]];
-
-/// Local vertices of the two polygons in pymunk's stored order (positive orientation).
-const POLY: [[[f64; 2]; 4]; 2] = [
-    [[-60.0, 0.0], [60.0, 0.0], [60.0, 30.0], [-60.0, 30.0]],
-    [[-15.0, 30.0], [15.0, 30.0], [15.0, 120.0], [-15.0, 120.0]],
-];
-
-/// Local outward normals of the polygon planes: plane `i` is the edge from vertex `i − 1` to `i`
-/// (Chipmunk's `cpSplittingPlane` layout; the same for both rectangles).
-const PLANE_N: [[f64; 2]; 4] = [[-1.0, 0.0], [0.0, -1.0], [1.0, 0.0], [0.0, 1.0]];
-
-/// Walls as (axis of their normal, centre-line coordinate), in gym-pusht's order:
-/// (5,506)–(5,5), (5,5)–(506,5), (506,5)–(506,506), (5,506)–(506,506).
-const WALLS_AXIS: [(usize, f64); 4] = [(0, 5.0), (1, 5.0), (0, 506.0), (1, 506.0)];
-
-/// A wall segment's normal `tn = rperp(normalize(b − a))`, as Chipmunk stores it.
-fn wall_tn(w: usize) -> [f64; 2] {
-    let (a, b) = WALLS[w];
-    let d = sub(b, a);
-    let len = dot(d, d).sqrt();
-    let u = scale(d, 1.0 / len);
-    [u[1], -u[0]]
-}
-
-/// A wall segment's bounding box (segment ± radius).
-fn wall_bb(w: usize) -> BB {
-    let (a, b) = WALLS[w];
-    BB {
-        l: a[0].min(b[0]) - WALL_RADIUS,
-        b: a[1].min(b[1]) - WALL_RADIUS,
-        r: a[0].max(b[0]) + WALL_RADIUS,
-        t: a[1].max(b[1]) + WALL_RADIUS,
-    }
-}
-
-/// Bounding box of world vertices (Chipmunk's `cpPolyShapeCacheData`, radius 0).
-fn poly_bb(v: &[[f64; 2]; 4]) -> BB {
-    let (mut l, mut r, mut b, mut t) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for p in v {
-        l = fmin(l, p[0]);
-        r = fmax(r, p[0]);
-        b = fmin(b, p[1]);
-        t = fmax(t, p[1]);
-    }
-    BB { l: l - 0.0, b: b - 0.0, r: r + 0.0, t: t + 0.0 }
-}
-
-/// Bounding box of the agent disk (`cpBBNewForCircle`).
-fn circle_bb(c: [f64; 2]) -> BB {
-    BB { l: c[0] - AGENT_RADIUS, b: c[1] - AGENT_RADIUS, r: c[0] + AGENT_RADIUS, t: c[1] + AGENT_RADIUS }
 }
 
 /// Number of shape pairs that can collide: agent with bar and stem, then 4 walls × 2 polygons.
@@ -140,31 +91,17 @@ pub(crate) struct Block {
     w_bias: f64,
 }
 
-/// Chipmunk's body transform (`SetTransform`): rotation and the body-origin translation.
-#[derive(Clone, Copy, Debug)]
-struct Transform {
-    cos: f64,
-    sin: f64,
-    tx: f64,
-    ty: f64,
-}
-
-impl Transform {
-    #[inline]
-    fn point(&self, v: [f64; 2]) -> [f64; 2] {
-        // cpTransformPoint with a = cos, b = sin, c = −sin, d = cos.
-        [self.cos * v[0] + -self.sin * v[1] + self.tx, self.sin * v[0] + self.cos * v[1] + self.ty]
-    }
-    #[inline]
-    fn vect(&self, v: [f64; 2]) -> [f64; 2] {
-        [self.cos * v[0] + -self.sin * v[1], self.sin * v[0] + self.cos * v[1]]
-    }
-}
-
 impl Block {
     /// A block at rest with centre of gravity `p` and angle `a`.
     pub fn at_rest(p: [f64; 2], a: f64) -> Self {
-        Self { p, a, v: [0.0; 2], w: 0.0, v_bias: [0.0; 2], w_bias: 0.0 }
+        Self {
+            p,
+            a,
+            v: [0.0; 2],
+            w: 0.0,
+            v_bias: [0.0; 2],
+            w_bias: 0.0,
+        }
     }
 
     fn transform(&self) -> Transform {
@@ -183,175 +120,6 @@ impl Block {
         let t = self.transform();
         Pose::new(t.tx, t.ty, self.a)
     }
-}
-
-#[inline]
-fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-#[inline]
-fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
-#[inline]
-fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] - b[0], a[1] - b[1]]
-}
-#[inline]
-fn add(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] + b[0], a[1] + b[1]]
-}
-#[inline]
-fn scale(a: [f64; 2], s: f64) -> [f64; 2] {
-    [a[0] * s, a[1] * s]
-}
-#[inline]
-fn perp(a: [f64; 2]) -> [f64; 2] {
-    [-a[1], a[0]]
-}
-/// Chipmunk's `cpfmax` / `cpfmin` (plain comparisons, as in C).
-#[inline]
-fn fmax(a: f64, b: f64) -> f64 {
-    if a > b { a } else { b }
-}
-#[inline]
-fn fmin(a: f64, b: f64) -> f64 {
-    if a < b { a } else { b }
-}
-
-/// Narrow-phase result for one pair: normal (a → block) and up to two contacts
-/// `(point on a, point on the block, key)`.
-struct Collision {
-    n: [f64; 2],
-    points: [([f64; 2], [f64; 2], u8); 2],
-    count: usize,
-}
-
-/// Disk (centre `c`, radius 15) against block polygon `k`: Chipmunk's `CircleToPoly`.
-fn circle_poly(c: [f64; 2], t: &Transform, origin: [f64; 2], k: usize) -> Option<Collision> {
-    let [x0, x1, y0, y1] = RECTS[k];
-    // Centre in the block's local frame.
-    let d = sub(c, origin);
-    let l = [t.cos * d[0] + t.sin * d[1], -t.sin * d[0] + t.cos * d[1]];
-    let q = [l[0].clamp(x0, x1), l[1].clamp(y0, y1)];
-    let (n, dist, pb);
-    if q == l {
-        // Centre inside: leave through the nearest edge (EPA's minimum translation).
-        let pen = [l[0] - x0, x1 - l[0], l[1] - y0, y1 - l[1]];
-        let (mut e, mut m) = (0, pen[0]);
-        for (i, &p) in pen.iter().enumerate().skip(1) {
-            if p < m {
-                e = i;
-                m = p;
-            }
-        }
-        let (out, proj) = match e {
-            0 => ([-1.0, 0.0], [x0, l[1]]),
-            1 => ([1.0, 0.0], [x1, l[1]]),
-            2 => ([0.0, -1.0], [l[0], y0]),
-            _ => ([0.0, 1.0], [l[0], y1]),
-        };
-        n = t.vect([-out[0], -out[1]]);
-        dist = -m;
-        pb = t.point(proj);
-    } else {
-        pb = t.point(q);
-        let clamped_x = q[0] != l[0];
-        let clamped_y = q[1] != l[1];
-        if clamped_x && clamped_y {
-            // Vertex region: the normal points from the centre to the vertex.
-            let delta = sub(pb, c);
-            let len = dot(delta, delta).sqrt();
-            n = scale(delta, 1.0 / (len + f64::MIN_POSITIVE));
-            dist = len;
-        } else {
-            // Edge region: the edge normal, pointing into the polygon.
-            let out = if clamped_x {
-                if l[0] < x0 { [-1.0, 0.0] } else { [1.0, 0.0] }
-            } else if l[1] < y0 {
-                [0.0, -1.0]
-            } else {
-                [0.0, 1.0]
-            };
-            n = t.vect([-out[0], -out[1]]);
-            dist = dot(n, sub(pb, c));
-        }
-    }
-    if dist > AGENT_RADIUS {
-        return None;
-    }
-    let p1 = add(c, scale(n, AGENT_RADIUS));
-    Some(Collision { n, points: [(p1, pb, 0), ([0.0; 2], [0.0; 2], 0)], count: 1 })
-}
-
-/// Wall `w` against a block polygon with world vertices `v` and world plane normals `pn`:
-/// Chipmunk's `SegmentToPoly` (segment radius 2, polygon radius 0) and `ContactPoints`.
-fn wall_poly(w: usize, v: &[[f64; 2]; 4], pn: &[[f64; 2]; 4]) -> Option<Collision> {
-    let (axis, line) = WALLS_AXIS[w];
-    // The normal from the wall to the polygon: the side of the smaller penetration (what EPA
-    // finds; inward for a block inside the world).
-    let min_a = v.iter().map(|p| p[axis]).fold(f64::INFINITY, f64::min);
-    let max_a = v.iter().map(|p| p[axis]).fold(f64::NEG_INFINITY, f64::max);
-    let depth_pos = (line + WALL_RADIUS) - min_a;
-    let depth_neg = max_a - (line - WALL_RADIUS);
-    let sign = if depth_pos <= depth_neg { 1.0 } else { -1.0 };
-    let mut n = [0.0; 2];
-    n[axis] = sign;
-    // GJK distance between the segment's centre line and the polygon.
-    let d = v.iter().map(|p| (p[axis] - line) * sign).fold(f64::INFINITY, f64::min);
-    if d - WALL_RADIUS - 0.0 > 0.0 {
-        return None;
-    }
-    // Support edge of the segment along n (Chipmunk's SupportEdgeForSegment), with endpoint ids.
-    let (a, b) = WALLS[w];
-    let ((e1a, ka), (e1b, kb)) = if dot(wall_tn(w), n) > 0.0 { ((a, 0u8), (b, 1u8)) } else { ((b, 1), (a, 0)) };
-    // Support edge of the polygon along −n (SupportEdgeForPoly).
-    let m = [-n[0], -n[1]];
-    let mut i1 = 0;
-    let mut max = f64::NEG_INFINITY;
-    for (i, p) in v.iter().enumerate() {
-        let dd = dot(*p, m);
-        if dd > max {
-            max = dd;
-            i1 = i;
-        }
-    }
-    let (i0, i2) = ((i1 + 3) % 4, (i1 + 1) % 4);
-    let (ea, eb) = if dot(m, pn[i1]) > dot(m, pn[i2]) { (i0, i1) } else { (i1, i2) };
-    let (e2a, e2b) = (v[ea], v[eb]);
-    // ContactPoints: project each edge's endpoints onto the other, clamped, and keep the
-    // overlapping pairs.
-    let r1 = WALL_RADIUS;
-    let d_e1_a = cross(e1a, n);
-    let d_e1_b = cross(e1b, n);
-    let d_e2_a = cross(e2a, n);
-    let d_e2_b = cross(e2b, n);
-    let e1_denom = 1.0 / (d_e1_b - d_e1_a + f64::MIN_POSITIVE);
-    let e2_denom = 1.0 / (d_e2_b - d_e2_a + f64::MIN_POSITIVE);
-    let clamp01 = |f: f64| fmax(0.0, fmin(f, 1.0));
-    let lerp = |p: [f64; 2], q: [f64; 2], t: f64| add(scale(p, 1.0 - t), scale(q, t));
-    let mut c = Collision { n, points: [([0.0; 2], [0.0; 2], 0); 2], count: 0 };
-    let candidates = [
-        (d_e2_b, d_e1_a, kb_key(ka, eb)),
-        (d_e2_a, d_e1_b, kb_key(kb, ea)),
-    ];
-    for (d2, d1, key) in candidates {
-        let t1 = (d2 - d_e1_a) * e1_denom;
-        let t2 = (d1 - d_e2_a) * e2_denom;
-        let p1 = add(scale(n, r1), lerp(e1a, e1b, clamp01(t1)));
-        let p2 = add(scale(n, -0.0), lerp(e2a, e2b, clamp01(t2)));
-        if dot(sub(p2, p1), n) <= 0.0 {
-            c.points[c.count] = (p1, p2, key);
-            c.count += 1;
-        }
-    }
-    (c.count > 0).then_some(c)
-}
-
-/// Contact key of a wall contact: (segment endpoint id, polygon vertex id), Chipmunk's
-/// `CP_HASH_PAIR` of the two feature hashes.
-fn kb_key(seg_end: u8, vertex: usize) -> u8 {
-    seg_end * 8 + vertex as u8
 }
 
 /// The Chipmunk space of one episode: the block, the cached arbiters and the step stamp.
@@ -415,7 +183,8 @@ impl Space {
         let verts: [[[f64; 2]; 4]; 2] = POLY.map(|poly| poly.map(|v| t.point(v)));
         let bbs = [circle_bb(agent), poly_bb(&verts[0]), poly_bb(&verts[1])];
         let bv = self.block.v;
-        self.tree.reindex_query(bbs, [agent_v, bv, bv], &mut |_, _| {});
+        self.tree
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |_, _| {});
     }
 
     /// One `cpSpaceStep(dt)`. The agent has already been moved to `agent` (kinematic position
@@ -447,12 +216,13 @@ impl Space {
         let bv = self.block.v;
         let mut visits = [(0u8, 0u8); 32];
         let mut n_visits = 0;
-        self.tree.reindex_query(bbs, [agent_v, bv, bv], &mut |x, y| {
-            if n_visits < visits.len() {
-                visits[n_visits] = (x, y);
-                n_visits += 1;
-            }
-        });
+        self.tree
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |x, y| {
+                if n_visits < visits.len() {
+                    visits[n_visits] = (x, y);
+                    n_visits += 1;
+                }
+            });
         let planes: [[[f64; 2]; 4]; 2] = [PLANE_N.map(|n| t.vect(n)); 2];
         let shape_bb = |id: u8| match id {
             AGENT => bbs[0],
@@ -467,10 +237,14 @@ impl Space {
             let pair = match (lo, hi) {
                 (AGENT, BAR) => 0,
                 (AGENT, STEM) => 1,
-                (w, p) if w < AGENT && (p == BAR || p == STEM) => 2 + 2 * w as usize + (p - BAR) as usize,
+                (w, p) if w < AGENT && (p == BAR || p == STEM) => {
+                    2 + 2 * w as usize + (p - BAR) as usize
+                }
                 _ => continue,
             };
-            if !shape_bb(x).intersects(&shape_bb(y)) || self.active[..self.n_active].contains(&(pair as u8)) {
+            if !shape_bb(x).intersects(&shape_bb(y))
+                || self.active[..self.n_active].contains(&(pair as u8))
+            {
                 continue;
             }
             let hit = if pair < 2 {
@@ -492,7 +266,13 @@ impl Space {
                         }
                     }
                 }
-                contacts[i] = Contact { r1: sub(p1, a_pos), r2: sub(p2, self.block.p), jn_acc: jn, key, ..Contact::default() };
+                contacts[i] = Contact {
+                    r1: sub(p1, a_pos),
+                    r2: sub(p2, self.block.p),
+                    jn_acc: jn,
+                    key,
+                    ..Contact::default()
+                };
             }
             if !arb.exists || arb.state == ArbState::Cached {
                 arb.state = ArbState::First;
@@ -506,7 +286,11 @@ impl Space {
             self.n_active += 1;
         }
         // Cache filter: arbiters without contact this step are cached, then dropped.
-        for a in self.arbiters.iter_mut().filter(|a| a.exists && a.stamp != self.stamp) {
+        for a in self
+            .arbiters
+            .iter_mut()
+            .filter(|a| a.exists && a.stamp != self.stamp)
+        {
             a.state = ArbState::Cached;
             if self.stamp - a.stamp >= PERSISTENCE {
                 *a = Arbiter::default();

@@ -68,7 +68,11 @@ pub struct Scene {
 impl Scene {
     /// The scene of a state vector `[agent_x, agent_y, block_x, block_y, angle]`.
     pub fn from_state(state: &[f64; 5], action: Option<[f64; 2]>) -> Self {
-        Self { agent: [state[0], state[1]], block: Pose::new(state[2], state[3], state[4]), action }
+        Self {
+            agent: [state[0], state[1]],
+            block: Pose::new(state[2], state[3], state[4]),
+            action,
+        }
     }
 }
 
@@ -89,7 +93,11 @@ const RECTS: [[f64; 4]; 2] = [[-60.0, 60.0, 0.0, 30.0], [-15.0, 15.0, 30.0, 120.
 fn dist_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let (ex, ey) = (a[0] + t * dx - p[0], a[1] + t * dy - p[1]);
     (ex * ex + ey * ey).sqrt()
 }
@@ -105,7 +113,12 @@ struct Local {
 impl Local {
     fn new(p: &Pose) -> Self {
         let (s, c) = p.angle.sin_cos();
-        Self { x: p.x, y: p.y, c, s }
+        Self {
+            x: p.x,
+            y: p.y,
+            c,
+            s,
+        }
     }
     #[inline]
     fn of(&self, w: [f64; 2]) -> [f64; 2] {
@@ -135,7 +148,10 @@ fn shade(w: [f64; 2], goal: &Local, block: &Local, agent: [f64; 2]) -> u8 {
     if RECTS.iter().any(|r| rect_dist(gl, r).1) {
         px = GOAL;
     }
-    if WALLS.iter().any(|&(a, b)| dist_to_segment(w, a, b) <= WALL_RADIUS) {
+    if WALLS
+        .iter()
+        .any(|&(a, b)| dist_to_segment(w, a, b) <= WALL_RADIUS)
+    {
         px = WALL;
     }
     let bl = block.of(w);
@@ -184,7 +200,10 @@ fn draw_marker<T>(buf: &mut T, n: usize, action: [f64; 2], mut put: impl FnMut(&
         return;
     }
     let scale = n as f64 / WORLD_SIZE;
-    let (cx, cy) = ((action[0] * scale).round() as i64, (action[1] * scale).round() as i64);
+    let (cx, cy) = (
+        (action[0] * scale).round() as i64,
+        (action[1] * scale).round() as i64,
+    );
     let half = ((8.0 / 96.0 * n as f64) as i64 / 2).max(1);
     let thick = ((1.0 / 96.0 * n as f64) as i64).max(1);
     let lo = -(thick / 2);
@@ -207,7 +226,11 @@ fn to_rgb(indexed: &[u8], size: u32) -> Frame {
     for &i in indexed {
         rgb.extend_from_slice(&PALETTE[i as usize]);
     }
-    Frame { width: size, height: size, rgb }
+    Frame {
+        width: size,
+        height: size,
+        rgb,
+    }
 }
 
 /// Renders `scene` at `size × size` pixels (any size ≥ 1): one sample at each pixel centre, exact
@@ -222,7 +245,16 @@ pub fn render(scene: &Scene, size: u32) -> Frame {
 /// gym-pusht's `render()`.
 pub fn render_observation(scene: &Scene, size: u32) -> Frame {
     let size = size.max(1);
-    let canvas = to_rgb(&raster_indexed(&Scene { action: None, ..*scene }, 512), 512);
+    let canvas = to_rgb(
+        &raster_indexed(
+            &Scene {
+                action: None,
+                ..*scene
+            },
+            512,
+        ),
+        512,
+    );
     let n = size as usize;
     let src = 512usize;
     let scale = src as f64 / n as f64;
@@ -247,9 +279,15 @@ pub fn render_observation(scene: &Scene, size: u32) -> Frame {
         }
     }
     if let Some(a) = scene.action {
-        draw_marker(&mut rgb, n, a, |buf, i| buf[i * 3..i * 3 + 3].copy_from_slice(&PALETTE[MARKER as usize]));
+        draw_marker(&mut rgb, n, a, |buf, i| {
+            buf[i * 3..i * 3 + 3].copy_from_slice(&PALETTE[MARKER as usize])
+        });
     }
-    Frame { width: size, height: size, rgb }
+    Frame {
+        width: size,
+        height: size,
+        rgb,
+    }
 }
 
 #[cfg(test)]
@@ -265,7 +303,11 @@ mod tests {
 
     #[test]
     fn colours_where_the_shapes_are() {
-        let scene = Scene { agent: [100.0, 400.0], block: Pose::new(380.0, 100.0, 0.0), action: Some([450.0, 450.0]) };
+        let scene = Scene {
+            agent: [100.0, 400.0],
+            block: Pose::new(380.0, 100.0, 0.0),
+            action: Some([450.0, 450.0]),
+        };
         let f = render(&scene, 512);
         assert_eq!(at(&f, 256.0, 256.0), PALETTE[GOAL as usize]); // goal centre, no block there
         assert_eq!(at(&f, 100.0, 400.0), PALETTE[AGENT_INNER as usize]);
@@ -279,7 +321,11 @@ mod tests {
 
     #[test]
     fn any_size_and_observation_resize() {
-        let scene = Scene { agent: [256.0, 400.0], block: Pose::new(256.0, 300.0, 0.3), action: None };
+        let scene = Scene {
+            agent: [256.0, 400.0],
+            block: Pose::new(256.0, 300.0, 0.3),
+            action: None,
+        };
         for size in [1, 17, 96, 700] {
             let f = render(&scene, size);
             assert_eq!(f.rgb.len(), (size * size * 3) as usize);

@@ -6,7 +6,10 @@ use serde_json::Value;
 
 /// `shared/reference/data/NAME` beside the repository (CI checks `shared/` out at the same place).
 pub fn reference_path(name: &str) -> String {
-    format!("{}/../../../shared/reference/data/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!(
+        "{}/../../../shared/reference/data/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    )
 }
 
 /// Parses a JSON file, with a message naming it if it is missing.
@@ -18,13 +21,19 @@ pub fn load(path: &str) -> Value {
 
 /// The golden gym-pusht rollouts (6 × 300 steps).
 pub fn golden() -> Vec<Value> {
-    load(&reference_path("golden_rollouts.json"))["rollouts"].as_array().unwrap().clone()
+    load(&reference_path("golden_rollouts.json"))["rollouts"]
+        .as_array()
+        .unwrap()
+        .clone()
 }
 
 /// The committed gym-pusht rollouts of wall, corner and overlap cases
 /// (`scripts/pusht_reference_rollouts.py`).
 pub fn reference_rollouts() -> Vec<Value> {
-    load(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/reference_rollouts.json"))["rollouts"]
+    load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/reference_rollouts.json"
+    ))["rollouts"]
         .as_array()
         .unwrap()
         .clone()
@@ -32,7 +41,8 @@ pub fn reference_rollouts() -> Vec<Value> {
 
 pub fn f64s<const N: usize>(v: &Value) -> [f64; N] {
     let xs: Vec<f64> = serde_json::from_value(v.clone()).unwrap();
-    xs.try_into().unwrap_or_else(|x: Vec<f64>| panic!("expected {N} numbers, got {}", x.len()))
+    xs.try_into()
+        .unwrap_or_else(|x: Vec<f64>| panic!("expected {N} numbers, got {}", x.len()))
 }
 
 pub fn actions(r: &Value) -> Vec<[f64; 2]> {
@@ -41,7 +51,10 @@ pub fn actions(r: &Value) -> Vec<[f64; 2]> {
 
 /// The recorded steps of a rollout of either file.
 pub fn steps(r: &Value) -> &Vec<Value> {
-    r["result"]["steps"].as_array().or(r["steps"].as_array()).unwrap()
+    r["result"]["steps"]
+        .as_array()
+        .or(r["steps"].as_array())
+        .unwrap()
 }
 
 /// Smallest absolute difference of two angles (radians).

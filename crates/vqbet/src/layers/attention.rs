@@ -72,7 +72,7 @@ impl CausalSelfAttention {
                     for j in 0..=i {
                         let k =
                             &qkv[(base + j) * w + c + h * hd..(base + j) * w + c + (h + 1) * hd];
-                        let dot: T = q.iter().zip(k).map(|(&a, &b)| a * b).sum();
+                        let dot = crate::tensor::dot(q, k);
                         prow[j] = dot * scale;
                         mx = mx.max(prow[j]);
                     }
@@ -135,7 +135,7 @@ impl CausalSelfAttention {
                         let voff = (base + j) * w + 2 * c + h * hd;
                         let v = &qkv[voff..voff + hd];
                         let m = mask.map_or(T::ONE, |m| m[pbase + i * t + j]);
-                        dp[j] = dyr.iter().zip(v).map(|(&a, &b)| a * b).sum::<T>() * m;
+                        dp[j] = crate::tensor::dot(dyr, v) * m;
                         let pij = prow[j] * m;
                         let dv = &mut dqkv[voff..voff + hd];
                         for (o, &g) in dv.iter_mut().zip(dyr) {

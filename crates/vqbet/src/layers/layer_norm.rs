@@ -6,7 +6,7 @@
 
 use crate::float::Float;
 use crate::params::ParamLayout;
-use crate::tensor::Accum;
+use crate::tensor::{Accum, sum};
 
 /// LayerNorm with learned scale and shift.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,8 +52,19 @@ impl LayerNorm {
         let beta = &p[self.b..self.b + d];
         for r in 0..rows {
             let xr = &x[r * d..(r + 1) * d];
-            let mean = xr.iter().copied().sum::<T>() * inv_d;
-            let var = xr.iter().map(|&v| (v - mean) * (v - mean)).sum::<T>() * inv_d;
+            let mean = sum(xr) * inv_d;
+            let mut var = T::ZERO;
+            let mut acc = [T::ZERO; 8];
+            let chunks = xr.chunks_exact(8);
+            for v in chunks.remainder() {
+                var += (*v - mean) * (*v - mean);
+            }
+            for c in chunks {
+                for l in 0..8 {
+                    acc[l] += (c[l] - mean) * (c[l] - mean);
+                }
+            }
+            var = (var + sum(&acc)) * inv_d;
             let rs = T::ONE / (var + eps).sqrt();
             rstd[r] = rs;
             let xh = &mut xhat[r * d..(r + 1) * d];
@@ -98,9 +109,18 @@ impl LayerNorm {
                     db[i] += dyr[i];
                 }
             }
-            let mut m1 = T::ZERO;
-            let mut m2 = T::ZERO;
-            for i in 0..d {
+            // Means of g and g * xhat with 8 partial sums (vectorisable, fixed order).
+            let (mut a1, mut a2) = ([T::ZERO; 8], [T::ZERO; 8]);
+            let full = d / 8 * 8;
+            for i0 in (0..full).step_by(8) {
+                for l in 0..8 {
+                    let gi = dyr[i0 + l] * gamma[i0 + l];
+                    a1[l] += gi;
+                    a2[l] += gi * xh[i0 + l];
+                }
+            }
+            let (mut m1, mut m2) = (sum(&a1), sum(&a2));
+            for i in full..d {
                 let gi = dyr[i] * gamma[i];
                 m1 += gi;
                 m2 += gi * xh[i];

@@ -17,7 +17,7 @@
 
 use crate::float::Float;
 use crate::params::ParamLayout;
-use crate::tensor::{Accum, matmul, matmul_nt, matmul_tn};
+use crate::tensor::{Accum, matmul, matmul_nt, matmul_tn_scratch};
 
 /// A linear layer: offsets of its weight and optional bias.
 #[derive(Clone, Debug, PartialEq)]
@@ -73,6 +73,7 @@ impl Linear {
     }
 
     /// Accumulates `dW`, `db` into `g` and, if asked, writes (or adds, per `dx_acc`) `dx = dy W^T`.
+    /// `scratch` may receive a transposed copy of `x` ([`matmul_tn_scratch`]).
     pub fn backward<T: Float>(
         &self,
         p: &[T],
@@ -81,9 +82,10 @@ impl Linear {
         dy: &[T],
         dx: Option<(&mut [T], Accum)>,
         rows: usize,
+        scratch: &mut Vec<T>,
     ) {
         let (din, dout) = (self.din, self.dout);
-        matmul_tn(
+        matmul_tn_scratch(
             &mut g[self.w..self.w + din * dout],
             x,
             dy,
@@ -91,6 +93,7 @@ impl Linear {
             rows,
             dout,
             Accum::Add,
+            scratch,
         );
         if let Some(b) = self.b {
             let db = &mut g[b..b + dout];

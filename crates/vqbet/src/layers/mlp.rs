@@ -26,6 +26,7 @@ pub struct MlpCache<T> {
     /// Backward scratch: gradient w.r.t. the current layer's output and input.
     d_a: Vec<T>,
     d_b: Vec<T>,
+    transposed: Vec<T>,
 }
 
 impl Mlp {
@@ -64,6 +65,7 @@ impl Mlp {
             hidden: Vec::new(),
             out: Vec::new(),
             d_a: Vec::new(),
+            transposed: Vec::new(),
             d_b: Vec::new(),
         };
         self.resize_cache(&mut c, rows);
@@ -122,7 +124,11 @@ impl Mlp {
     ) {
         let n = self.layers.len();
         let MlpCache {
-            hidden, d_a, d_b, ..
+            hidden,
+            d_a,
+            d_b,
+            transposed,
+            ..
         } = c;
         let mut dx = dx;
         for i in (0..n).rev() {
@@ -138,10 +144,10 @@ impl Mlp {
                 &d_a[..rows * l.dout]
             };
             if i == 0 {
-                l.backward(p, g, input, dy, dx.take(), rows);
+                l.backward(p, g, input, dy, dx.take(), rows, transposed);
             } else {
                 let dxi = &mut d_b[..rows * l.din];
-                l.backward(p, g, input, dy, Some((dxi, Accum::Replace)), rows);
+                l.backward(p, g, input, dy, Some((dxi, Accum::Replace)), rows, transposed);
                 relu_backward(&hidden[i - 1][..rows * l.din], dxi);
                 std::mem::swap(d_a, d_b);
             }

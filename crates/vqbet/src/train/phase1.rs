@@ -22,12 +22,12 @@ struct Worker {
 }
 
 /// Sums the shard gradients in shard order into `out` (parallel over parameter chunks).
-pub(crate) fn reduce_grads(out: &mut [f32], parts: &[&[f32]]) {
+pub(crate) fn reduce_grads<'a>(out: &mut [f32], n_parts: usize, part: impl Fn(usize) -> &'a [f32] + Sync) {
     out.par_chunks_mut(1 << 14).enumerate().for_each(|(ci, o)| {
         let (lo, len) = (ci << 14, o.len());
-        o.copy_from_slice(&parts[0][lo..lo + len]);
-        for p in &parts[1..] {
-            for (a, &b) in o.iter_mut().zip(&p[lo..lo + len]) {
+        o.copy_from_slice(&part(0)[lo..lo + len]);
+        for s in 1..n_parts {
+            for (a, &b) in o.iter_mut().zip(&part(s)[lo..lo + len]) {
                 *a += b;
             }
         }
@@ -142,8 +142,7 @@ pub(super) fn run(
                 None,
             );
         });
-        let parts: Vec<&[f32]> = workers.iter().map(|w| &w.grads[..]).collect();
-        reduce_grads(&mut grads, &parts);
+        reduce_grads(&mut grads, workers.len(), |s| &workers[s].grads);
         stats.clear();
         let mut sums = Phase1Sums::default();
         for w in &workers {

@@ -133,6 +133,7 @@ pub(crate) struct Stepper {
     pub(crate) adam: Adam<f32>,
     sampler: EpochSampler,
     idx: Vec<u32>,
+    norm_partials: Vec<f64>,
 }
 
 impl Stepper {
@@ -162,6 +163,7 @@ impl Stepper {
             ),
             sampler: EpochSampler::new(prep.train.len(), cfg.seed, Purpose::Phase2Batches),
             idx: Vec::with_capacity(p2.batch_size),
+            norm_partials: Vec::new(),
         }
     }
 
@@ -223,14 +225,14 @@ impl Stepper {
                 );
             });
         }
-        let parts: Vec<&[f32]> = self.workers.iter().map(|w| &w.grads[..]).collect();
-        reduce_grads(&mut self.grads, &parts);
+        let workers = &self.workers;
+        reduce_grads(&mut self.grads, workers.len(), |s| &workers[s].grads);
         let mut sums = LossSums::default();
         for w in &self.workers {
             sums.add(&w.sums);
         }
         let loss = sums.total(&cfg.loss, cd);
-        let gnorm = clip_grad_norm(&mut self.grads, p2.grad_clip);
+        let gnorm = clip_grad_norm(&mut self.grads, p2.grad_clip, &mut self.norm_partials);
         if !loss.is_finite() || !gnorm.is_finite() {
             return Err(Error::Diverged {
                 phase: 2,
