@@ -254,7 +254,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         cfg.sweep.rollout.n_weak,
         cfg.sweep.rollout.temperature,
         cfg.sweep.rollout.max_steps,
-        cfg.sweep.noise.scheme,
+        cfg.sweep.rollout.noise.scheme,
     ));
     let input = eval::report::ReportInput {
         title: format!("TV-BID reproduction — preset `{}`", cfg.preset),
@@ -365,7 +365,30 @@ fn gifs(
     Ok(out)
 }
 
-/// Generates the demonstrations (wired to the expert once it lands).
-fn generate_demos(_episodes: usize, _seed_start: u64, _out: &Path) -> Result<()> {
-    bail!("the planning expert is not wired in yet")
+/// Generates `episodes` expert demonstrations from reset seeds `seed_start..` and writes the successful
+/// ones to `out` (replacing an older dataset there).
+fn generate_demos(episodes: usize, seed_start: u64, out: &Path) -> Result<()> {
+    use pusht_sim::expert::{ExpertParams, generate, to_dataset};
+    let end = seed_start + episodes as u64;
+    if end > u64::from(u32::MAX) {
+        bail!("demos.seed_start + demos.episodes = {end} does not fit a u32 reset seed");
+    }
+    let params = ExpertParams::default().check()?;
+    let pb = bar(episodes as u64, "demos");
+    let t = Instant::now();
+    let demos = generate(&params, seed_start as u32..end as u32, 0, &|_| pb.inc(1))?;
+    pb.finish_and_clear();
+    let ok: Vec<_> = demos.iter().filter(|d| d.success).collect();
+    if ok.len() < 2 {
+        bail!("the expert solved only {} of {episodes} episodes", ok.len());
+    }
+    let ds = to_dataset(ok.iter().copied())?;
+    ds.write_replacing(out)?;
+    eprintln!(
+        "      {} / {episodes} demonstrations solved ({} steps) in {:.1} s",
+        ok.len(),
+        ds.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

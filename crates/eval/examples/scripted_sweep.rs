@@ -5,7 +5,6 @@
 use std::sync::atomic::AtomicBool;
 
 use eval::grid::{Grid, Shard};
-use eval::noise::NoiseParams;
 use eval::policy::ScriptedPolicy;
 use eval::results::{UnitRecord, summarise};
 use eval::rollout::RolloutParams;
@@ -30,7 +29,6 @@ fn main() -> eval::Result<()> {
             max_steps: 150,
             ..RolloutParams::default()
         },
-        noise: NoiseParams::official(0.0),
         selector: bid::Params::default(),
     };
     let path = std::env::temp_dir().join(format!("scripted-sweep-{}.jsonl", std::process::id()));

@@ -19,7 +19,6 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{EvalError, Result};
 use crate::grid::Grid;
-use crate::noise::NoiseParams;
 use crate::rollout::RolloutParams;
 use crate::sweep::SweepSpec;
 
@@ -114,13 +113,14 @@ impl ReproduceConfig {
     }
 
     fn quick() -> Self {
+        // The tiny model, long enough to move the block (≈ 1 min of training on 2 cores).
         let mut train = vqbet::Params::tiny();
-        train.phase1.steps = 300;
-        train.phase2.steps = 600;
+        train.phase1.steps = 1000;
+        train.phase2.steps = 12_000;
         Self {
             preset: "quick".into(),
             demos: DemosSpec {
-                episodes: 60,
+                episodes: 100,
                 seed_start: 0,
             },
             train,
@@ -141,7 +141,6 @@ impl ReproduceConfig {
                     max_steps: 200,
                     ..RolloutParams::default()
                 },
-                noise: NoiseParams::official(0.0),
                 selector: bid::Params::default(),
             },
             report: ReportSpec {
@@ -166,7 +165,6 @@ impl ReproduceConfig {
                 episodes: 50,
                 block: 10,
                 rollout: RolloutParams::default(),
-                noise: NoiseParams::official(0.0),
                 selector: bid::Params::default(),
             },
             report: ReportSpec {
@@ -208,10 +206,6 @@ impl ReproduceConfig {
                 "sweep.episodes and sweep.block must be >= 1".into(),
             ));
         }
-        self.sweep
-            .noise
-            .check()
-            .map_err(|e| EvalError::Config(format!("sweep.noise: {e}")))?;
         let mut r = self.sweep.rollout.clone();
         r.ah = 1;
         r.check(ph)

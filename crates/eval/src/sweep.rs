@@ -16,7 +16,6 @@ use pusht_sim::{EnvParams, PushTEnv};
 
 use crate::error::{EvalError, Result};
 use crate::grid::{Grid, RunConfig, SelectorSpec, Shard, WorkUnit};
-use crate::noise::NoiseParams;
 use crate::policy::ChunkPolicy;
 use crate::results::{EpisodeResult, UnitRecord};
 use crate::rollout::{RolloutParams, Scratch, run_episode};
@@ -31,10 +30,8 @@ pub struct SweepSpec {
     pub episodes: usize,
     /// Episodes per stored unit (the most an interruption can lose).
     pub block: usize,
-    /// Rollout settings; `ah` and the noise level are set per configuration.
+    /// Rollout settings, noise scheme included; `ah` and the noise level are set per configuration.
     pub rollout: RolloutParams,
-    /// Noise scheme; its level is set per configuration.
-    pub noise: NoiseParams,
     /// Selector settings; `s`, `bins` and `window` are set per configuration.
     pub selector: bid::Params,
 }
@@ -66,10 +63,7 @@ pub fn build_selector(config: &RunConfig, base: &bid::Params) -> Result<Box<dyn 
 pub fn rollout_for(config: &RunConfig, spec: &SweepSpec) -> RolloutParams {
     let mut r = spec.rollout.clone();
     r.ah = config.ah;
-    r.noise = NoiseParams {
-        level: config.noise,
-        ..spec.noise
-    };
+    r.noise.level = config.noise;
     r
 }
 

@@ -3,7 +3,6 @@
 use std::sync::atomic::AtomicBool;
 
 use eval::grid::{Grid, Shard};
-use eval::noise::NoiseParams;
 use eval::policy::ScriptedPolicy;
 use eval::results::UnitRecord;
 use eval::rollout::RolloutParams;
@@ -30,7 +29,6 @@ fn spec() -> SweepSpec {
             max_steps: 40,
             ..RolloutParams::default()
         },
-        noise: NoiseParams::official(0.0),
         selector: bid::Params::default(),
     }
 }
