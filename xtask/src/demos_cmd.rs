@@ -1,12 +1,163 @@
-//! `cargo xtask demos`: expert demonstrations.
+//! `cargo xtask demos`: expert demonstrations into a zarr dataset (diffusion_policy layout).
 
-use anyhow::{Result, bail};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use pusht_sim::expert::{DemoSummary, ExpertParams, generate, to_dataset};
+
+use crate::{io, progress};
 
 /// Arguments of `demos`.
+///
+/// Runs the planning expert on diffusion_policy's legacy resets of seeds
+/// `seed-start .. seed-start + episodes` (one episode per seed), in parallel, and writes the
+/// successful episodes to `--out` in the layout of `pusht_cchi_v7_replay.zarr` (state, action,
+/// keypoint, n_contacts, episode_ends). The output depends only on the seeds and the expert
+/// parameters, not on `--threads`.
 #[derive(clap::Args)]
-pub struct DemosArgs {}
+pub struct DemosArgs {
+    /// Number of episodes (one per reset seed).
+    #[arg(long, default_value_t = 200)]
+    pub episodes: u32,
+    /// First reset seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed_start: u32,
+    /// Output dataset (a `.zarr` directory).
+    #[arg(long, default_value = "data/pusht_expert.zarr")]
+    pub out: PathBuf,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Replace an existing dataset at `--out` (it stays in place until the new one is complete).
+    #[arg(long)]
+    pub force: bool,
+    /// Also write the episodes that did not reach the goal within the step limit.
+    #[arg(long)]
+    pub keep_failed: bool,
+    /// Expert parameters as a JSON object of `ExpertParams` fields (missing fields keep their
+    /// defaults), e.g. `{"top_k": 6, "push_angles": [0.0]}`; a file path or inline JSON.
+    #[arg(long)]
+    pub params: Option<String>,
+    /// Seed of the planning randomness (candidate jitter, tie-breaking); overrides `--params`.
+    #[arg(long)]
+    pub plan_seed: Option<u64>,
+    /// Largest distance between consecutive targets, px (default 20); overrides `--params`.
+    #[arg(long)]
+    pub max_step: Option<f64>,
+    /// Largest distance between a target and the agent, px (default 60); overrides `--params`.
+    #[arg(long)]
+    pub max_lead: Option<f64>,
+    /// Print the summary as one line of JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `demos --json` prints.
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    summary: &'a DemoSummary,
+    success_rate: f64,
+    failed_seeds: Vec<u64>,
+    written_episodes: usize,
+    written_steps: usize,
+    out: String,
+    threads: usize,
+    seconds: f64,
+}
+
+fn expert_params(a: &DemosArgs) -> Result<ExpertParams> {
+    let mut p = match &a.params {
+        None => ExpertParams::default(),
+        Some(s) => {
+            let text = if s.trim_start().starts_with('{') {
+                s.clone()
+            } else {
+                std::fs::read_to_string(s).with_context(|| format!("reading --params file {s}"))?
+            };
+            serde_json::from_str(&text).context("parsing --params as expert parameters (JSON)")?
+        }
+    };
+    if let Some(v) = a.plan_seed {
+        p.seed = v;
+    }
+    if let Some(v) = a.max_step {
+        p.max_step = v;
+    }
+    if let Some(v) = a.max_lead {
+        p.max_lead = v;
+    }
+    Ok(p)
+}
 
 /// Runs `demos`.
-pub fn run(_a: DemosArgs) -> Result<()> {
-    bail!("`demos` is not implemented yet (issue 4)")
+pub fn run(a: DemosArgs) -> Result<()> {
+    if a.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let Some(end) = a.seed_start.checked_add(a.episodes) else {
+        bail!("--seed-start {} + --episodes {} exceeds the largest seed {}", a.seed_start, a.episodes, u32::MAX);
+    };
+    let params = expert_params(&a)?.check().context("invalid expert parameters")?;
+    let exists = a.out.exists();
+    if exists && !a.force {
+        bail!("{} already exists; pass --force to replace it", a.out.display());
+    }
+
+    let pb = progress::bar(u64::from(a.episodes), "demos");
+    let failed = AtomicUsize::new(0);
+    let t0 = Instant::now();
+    let demos = generate(&params, a.seed_start..end, a.threads, &|d| {
+        if !d.success {
+            let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
+            pb.set_message(format!("{n} failed"));
+        }
+        pb.inc(1);
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    pb.finish_and_clear();
+
+    let summary = DemoSummary::of(&demos);
+    let failed_seeds: Vec<u64> = demos.iter().filter(|d| !d.success).map(|d| d.seed).collect();
+    let kept: Vec<_> = demos.iter().filter(|d| d.success || a.keep_failed).collect();
+    if kept.is_empty() {
+        bail!("no episode reached the goal; nothing written (pass --keep-failed to write them anyway)");
+    }
+    let ds = to_dataset(kept.iter().copied())?;
+    if exists {
+        ds.write_replacing(&a.out)?;
+    } else {
+        if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        ds.write(&a.out)?;
+    }
+
+    let threads = if a.threads == 0 { rayon::current_num_threads() } else { a.threads };
+    if a.json {
+        return io::print_json(&Report {
+            summary: &summary,
+            success_rate: summary.success_rate(),
+            failed_seeds,
+            written_episodes: ds.num_episodes(),
+            written_steps: ds.len(),
+            out: a.out.display().to_string(),
+            threads,
+            seconds,
+        });
+    }
+    println!("{summary}");
+    println!(
+        "time       {seconds:.1} s for {} episodes on {threads} threads ({:.3} s per episode)",
+        a.episodes,
+        seconds / f64::from(a.episodes)
+    );
+    let dropped = if failed_seeds.is_empty() || a.keep_failed {
+        String::new()
+    } else {
+        format!("; {} failed episodes not written (seeds {failed_seeds:?})", failed_seeds.len())
+    };
+    println!("wrote      {} episodes, {} steps to {}{dropped}", ds.num_episodes(), ds.len(), a.out.display());
+    Ok(())
 }

@@ -71,23 +71,33 @@ fn step_and_lead_bounds_are_configurable() {
     }
 }
 
-#[test]
-fn an_agent_spawned_in_the_block_is_moved_out_first() {
-    let expert = Expert::new(ExpertParams::default()).unwrap();
-    // The agent's centre at the block's centre of gravity, deep inside the stem.
-    let d = expert.demo_from_state([300.0, 345.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0).unwrap();
-    assert!(d.escaped);
-    assert!(d.success);
-    let agent_clear = |t: usize| {
+/// Steps until the recorded agent disk is clear of the block, and how far the block moved by then.
+fn escape_of(d: &pusht_sim::expert::Demo) -> (usize, f64) {
+    let clear = |t: usize| {
         let s = d.state[t].map(f64::from);
         dist_to_t([s[0], s[1]], &pusht_sim::Pose::new(s[2], s[3], s[4])) >= 15.0
     };
-    assert!(!agent_clear(0));
-    let out = (0..d.len()).find(|&t| agent_clear(t)).expect("the agent gets out");
-    assert!(out <= 40, "{out}");
-    // Getting out is a straight retreat, not a push: the block moves little meanwhile.
+    assert!(!clear(0));
+    let out = (0..d.len()).find(|&t| clear(t)).expect("the agent gets out");
     let moved = (d.state[out][2] - d.state[0][2]).hypot(d.state[out][3] - d.state[0][3]);
-    assert!(moved < 30.0, "{moved}");
+    (out, f64::from(moved))
+}
+
+#[test]
+fn an_agent_spawned_in_the_block_is_moved_out_first() {
+    let expert = Expert::new(ExpertParams::default()).unwrap();
+    // Disk 8 px into the bar's top face: it backs straight out, barely moving the block.
+    let d = expert.demo_from_state([300.0, 293.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0).unwrap();
+    assert!(d.escaped && d.success);
+    let (out, moved) = escape_of(&d);
+    assert!(out <= 10 && moved < 10.0, "{out} {moved}");
+    assert!(d.action[0][1] < 293.0, "first move is up, out of the bar: {:?}", d.action[0]);
+    // Centre at the block's centre of gravity, deep in the stem: out sideways, the short way.
+    let d = expert.demo_from_state([300.0, 345.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0).unwrap();
+    assert!(d.escaped && d.success);
+    let (out, _) = escape_of(&d);
+    assert!(out <= 20, "{out}");
+    assert!((d.action[0][0] - 300.0).abs() > (d.action[0][1] - 345.0).abs(), "{:?}", d.action[0]);
 }
 
 #[test]

@@ -12,11 +12,11 @@
 
 use super::params::ValidExpertParams;
 use super::planner::{Cursor, Planner, quantize};
-use super::shape::{Frame, outward_direction};
-use super::vec2::{axpy, dist, sub, unit};
+use super::shape::{Frame, exit_direction};
+use super::vec2::{axpy, dist, norm, sub, unit};
 use crate::env::{Obs, PushTEnv, ResetOrder};
 use crate::error::{Result, SimError};
-use crate::geometry::{AGENT_RADIUS, BLOCK_COG, keypoints};
+use crate::geometry::{AGENT_RADIUS, keypoints};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -193,8 +193,8 @@ impl Expert {
         Ok(rec.demo)
     }
 
-    /// Moves an agent that overlaps the block straight out of it, along the direction in which
-    /// its distance to the T grows fastest, until its disk clears the T by `escape_clearance`.
+    /// Moves an agent that overlaps the block straight out of it, the shortest way, until its
+    /// disk clears the T by `escape_clearance`.
     fn escape(&self, rec: &mut Recorder) -> Result<()> {
         let p = &self.params;
         let frame = Frame::new(&rec.env.block_pose());
@@ -204,28 +204,29 @@ impl Expert {
             return Ok(());
         }
         rec.demo.escaped = true;
-        let local = frame.to_local(a0);
-        let out = outward_direction(local)
-            .or_else(|| unit(sub(local, BLOCK_COG)))
-            .unwrap_or([0.0, -1.0]);
-        let g = frame.dir_to_world(out);
-        let goal = AGENT_RADIUS + p.escape_clearance - sd;
-        let (mut s, mut v) = (0.0f64, 0.0f64);
+        // Closed loop: the target heads for the nearest point where the disk clears the T (the
+        // shortest straight way out from the agent's current position; a deep overlap has no
+        // useful gradient), at the escape speed, until the agent itself is out.
+        let mut target = a0;
+        let mut v = 0.0f64;
         for _ in 0..MAX_ESCAPE_STEPS {
-            let clear = Frame::new(&rec.env.block_pose()).signed_distance(rec.env.agent_pos())
-                >= AGENT_RADIUS + 0.5 * p.escape_clearance;
-            if clear && s >= goal {
+            let fr = Frame::new(&rec.env.block_pose());
+            let agent = rec.env.agent_pos();
+            if fr.signed_distance(agent) >= AGENT_RADIUS + 0.5 * p.escape_clearance {
                 break;
             }
-            v = (v + p.accel)
-                .min(p.escape_speed)
-                .min(p.max_step)
-                .min(goal + 2.0 - s)
-                .max(0.0);
-            s += v;
-            if rec.act(quantize(axpy(a0, s, g)))? {
+            let (out, len) = exit_direction(fr.to_local(agent), AGENT_RADIUS + p.escape_clearance);
+            let aim = axpy(agent, len, fr.dir_to_world(out));
+            v = (v + p.accel).min(p.escape_speed).min(p.max_step);
+            let d = sub(aim, target);
+            let step = v.min(norm(d));
+            if let Some(u) = unit(d) {
+                target = axpy(target, step, u);
+            }
+            if rec.act(quantize(target))? {
                 break;
             }
+            target = rec.cursor.pos;
         }
         Ok(())
     }

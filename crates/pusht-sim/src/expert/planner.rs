@@ -66,12 +66,11 @@ pub(crate) struct Plan {
     pub success: bool,
 }
 
-/// A screened (candidate, speed, push length).
+/// A screened (candidate, speed) with the score of its best push length.
 #[derive(Clone, Copy, Debug)]
 struct Item {
     cand: usize,
     speed: usize,
-    steps: u32,
     score: f64,
     key: u64,
 }
@@ -206,7 +205,7 @@ impl Planner {
                 // Moving at the push speed, with the target two steps ahead (the PD's lag).
                 self.scratch
                     .set_agent(pw, [dw[0] * v * 10.0, dw[1] * v * 10.0])?;
-                let mut best = (f64::NEG_INFINITY, 0u32);
+                let mut best = f64::NEG_INFINITY;
                 for k in 1..=self.p.push_steps[si] {
                     let r = self.scratch.step(axpy(pw, v * f64::from(k + 2), dw))?;
                     let steps = approach + f64::from(k);
@@ -215,9 +214,7 @@ impl Planner {
                     } else {
                         (c0 - pose_cost(&r.obs.block())) / (steps + self.p.step_penalty)
                     };
-                    if score > best.0 {
-                        best = (score, k);
-                    }
+                    best = best.max(score);
                     if r.success {
                         break;
                     }
@@ -225,8 +222,7 @@ impl Planner {
                 self.items.push(Item {
                     cand: ci,
                     speed: si,
-                    steps: best.1,
-                    score: best.0,
+                    score: best,
                     key: rng.next_u64(),
                 });
             }

@@ -62,15 +62,23 @@ pub(crate) fn signed_distance(p: [f64; 2]) -> f64 {
     -d
 }
 
-/// The direction in which [`signed_distance`] grows fastest at `p` (central differences), or
-/// `None` where it is flat (e.g. on the medial axis).
-pub(crate) fn outward_direction(p: [f64; 2]) -> Option<[f64; 2]> {
-    let h = 0.25;
-    let g = [
-        signed_distance([p[0] + h, p[1]]) - signed_distance([p[0] - h, p[1]]),
-        signed_distance([p[0], p[1] + h]) - signed_distance([p[0], p[1] - h]),
-    ];
-    super::vec2::unit(g)
+/// The direction (one of 64) in which a local point gets `clearance` px away from the T in the
+/// shortest straight move, and that move's length; for an agent that overlaps the block.
+pub(crate) fn exit_direction(p: [f64; 2], clearance: f64) -> ([f64; 2], f64) {
+    let mut best = ([0.0, -1.0], f64::INFINITY);
+    for k in 0..64 {
+        let a = std::f64::consts::TAU * k as f64 / 64.0;
+        let d = [a.cos(), a.sin()];
+        // 0.5 px steps; the T is 120 px wide, so 300 px always gets out.
+        let mut t = 0.0;
+        while t < 300.0 && signed_distance([p[0] + t * d[0], p[1] + t * d[1]]) < clearance {
+            t += 0.5;
+        }
+        if t < best.1 {
+            best = (d, t);
+        }
+    }
+    best
 }
 
 /// A block pose as a rigid transform, with its sine and cosine computed once.
@@ -165,9 +173,14 @@ mod tests {
         assert_eq!(signed_distance([0.0, -10.0]), 10.0);
         assert_eq!(signed_distance([70.0, 40.0]), 10.0f64.hypot(10.0));
         assert_eq!(signed_distance([0.0, 60.0]), -15.0);
-        // Just above the shared bar/stem edge the depth is to the bar's top, not to the stem.
-        assert_eq!(signed_distance([0.0, 25.0]), -25.0);
         assert_eq!(signed_distance([-37.5, 75.0]), 22.5);
+        // Just above the shared bar/stem edge (not part of the outline) the depth is to the
+        // concave corners.
+        assert_eq!(signed_distance([0.0, 25.0]), -(15.0f64.hypot(5.0)));
+        // From the centre of gravity, 20 px clear: sideways and a little down, away from the bar
+        // (straight sideways stays 15 px under it); 35 px would be enough without the bar.
+        let (d, t) = exit_direction([0.0, 45.0], 20.0);
+        assert!(d[0].abs() > 0.95 && d[1] > 0.0 && (35.0..=40.0).contains(&t), "{d:?} {t}");
     }
 
     #[test]
