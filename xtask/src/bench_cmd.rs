@@ -12,7 +12,8 @@ pub enum BenchCmd {
     /// forward and `--samples` code samples), `decision_2threads_ms` (the same with the two heads on two
     /// threads), `bid_decision_ms` (N = 20 strong + 20 weak samples on one thread) and
     /// `bid_decision_2threads_ms` (the two policies on two threads), `train_step_ms` (one phase-2
-    /// training step at the preset's batch size on `--threads` threads), and `threads`.
+    /// training step at the preset's batch size on `--threads` threads), and `threads`; the minima
+    /// of the decision and training-step times are added (robust when the machine is shared).
     Policy(PolicyArgs),
 }
 
@@ -45,6 +46,8 @@ struct PolicyReport {
     bid_decision_ms: f64,
     bid_decision_2threads_ms: f64,
     train_step_ms: f64,
+    decision_min_ms: f64,
+    train_step_min_ms: f64,
     train_batch: usize,
     threads: usize,
 }
@@ -70,14 +73,10 @@ fn policy(a: PolicyArgs) -> Result<()> {
     let cfg = vqbet::Params::preset(&a.preset)?.check()?;
     let mut strong = bench::random_policy(&cfg, 0);
     let mut weak = bench::random_policy(&cfg, 1);
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let pb = crate::progress::bar(3, "bench");
     pb.set_message("decisions");
-    let decision = bench::median(&bench::decision_times(
-        &mut strong,
-        a.samples,
-        1,
-        a.decisions,
-    )?);
+    let decision = bench::decision_times(&mut strong, a.samples, 1, a.decisions)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -85,32 +84,26 @@ fn policy(a: PolicyArgs) -> Result<()> {
     strong.set_parallel_heads(true);
     let decision_2 =
         pool.install(|| bench::decision_times(&mut strong, a.samples, 1, a.decisions))?;
-    let decision_2 = bench::median(&decision_2);
     strong.set_parallel_heads(false);
     pb.inc(1);
-    let bid = bench::median(&bench::strong_weak_times(
-        &mut strong,
-        &mut weak,
-        20,
-        a.decisions,
-        false,
-    )?);
-    let bid_par =
+    let bid = bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, false)?;
+    let bid_2 =
         pool.install(|| bench::strong_weak_times(&mut strong, &mut weak, 20, a.decisions, true))?;
-    let bid_par = bench::median(&bid_par);
     pb.inc(1);
     pb.set_message("training steps");
     let mut tb = bench::TrainStepBench::new(&cfg, threads)?;
-    let train = bench::median(&tb.times(2, a.train_steps)?);
+    let train = tb.times(2, a.train_steps)?;
     pb.finish_and_clear();
     crate::io::print_json(&PolicyReport {
         preset: a.preset,
         samples: a.samples,
-        decision_ms: decision,
-        decision_2threads_ms: decision_2,
-        bid_decision_ms: bid,
-        bid_decision_2threads_ms: bid_par,
-        train_step_ms: train,
+        decision_ms: bench::median(&decision),
+        decision_2threads_ms: bench::median(&decision_2),
+        bid_decision_ms: bench::median(&bid),
+        bid_decision_2threads_ms: bench::median(&bid_2),
+        train_step_ms: bench::median(&train),
+        decision_min_ms: min(&decision),
+        train_step_min_ms: min(&train),
         train_batch: cfg.phase2.batch_size,
         threads,
     })

@@ -110,9 +110,8 @@ fn replay(
     if json {
         io::print_json(&rep)?;
     } else {
-        let mut text = String::from(
-            "episode  steps  max pos err (px)  max angle err (rad)  exact  success\n",
-        );
+        let mut text =
+            String::from("episode  steps  max pos err (px)  max angle err (rad)  exact  success\n");
         for e in &rep.episodes {
             text += &format!(
                 "{:>7}  {:>5}  {:>16.3e}  {:>19.3e}  {:>5}  {:>7}\n",

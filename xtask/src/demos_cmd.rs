@@ -97,12 +97,22 @@ pub fn run(a: DemosArgs) -> Result<()> {
         bail!("--episodes must be at least 1");
     }
     let Some(end) = a.seed_start.checked_add(a.episodes) else {
-        bail!("--seed-start {} + --episodes {} exceeds the largest seed {}", a.seed_start, a.episodes, u32::MAX);
+        bail!(
+            "--seed-start {} + --episodes {} exceeds the largest seed {}",
+            a.seed_start,
+            a.episodes,
+            u32::MAX
+        );
     };
-    let params = expert_params(&a)?.check().context("invalid expert parameters")?;
+    let params = expert_params(&a)?
+        .check()
+        .context("invalid expert parameters")?;
     let exists = a.out.exists();
     if exists && !a.force {
-        bail!("{} already exists; pass --force to replace it", a.out.display());
+        bail!(
+            "{} already exists; pass --force to replace it",
+            a.out.display()
+        );
     }
 
     let pb = progress::bar(u64::from(a.episodes), "demos");
@@ -119,10 +129,19 @@ pub fn run(a: DemosArgs) -> Result<()> {
     pb.finish_and_clear();
 
     let summary = DemoSummary::of(&demos);
-    let failed_seeds: Vec<u64> = demos.iter().filter(|d| !d.success).map(|d| d.seed).collect();
-    let kept: Vec<_> = demos.iter().filter(|d| d.success || a.keep_failed).collect();
+    let failed_seeds: Vec<u64> = demos
+        .iter()
+        .filter(|d| !d.success)
+        .map(|d| d.seed)
+        .collect();
+    let kept: Vec<_> = demos
+        .iter()
+        .filter(|d| d.success || a.keep_failed)
+        .collect();
     if kept.is_empty() {
-        bail!("no episode reached the goal; nothing written (pass --keep-failed to write them anyway)");
+        bail!(
+            "no episode reached the goal; nothing written (pass --keep-failed to write them anyway)"
+        );
     }
     let ds = to_dataset(kept.iter().copied())?;
     if exists {
@@ -134,7 +153,11 @@ pub fn run(a: DemosArgs) -> Result<()> {
         ds.write(&a.out)?;
     }
 
-    let threads = if a.threads == 0 { rayon::current_num_threads() } else { a.threads };
+    let threads = if a.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        a.threads
+    };
     if a.json {
         return io::print_json(&Report {
             summary: &summary,
@@ -156,8 +179,16 @@ pub fn run(a: DemosArgs) -> Result<()> {
     let dropped = if failed_seeds.is_empty() || a.keep_failed {
         String::new()
     } else {
-        format!("; {} failed episodes not written (seeds {failed_seeds:?})", failed_seeds.len())
+        format!(
+            "; {} failed episodes not written (seeds {failed_seeds:?})",
+            failed_seeds.len()
+        )
     };
-    println!("wrote      {} episodes, {} steps to {}{dropped}", ds.num_episodes(), ds.len(), a.out.display());
+    println!(
+        "wrote      {} episodes, {} steps to {}{dropped}",
+        ds.num_episodes(),
+        ds.len(),
+        a.out.display()
+    );
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `cargo xtask sim`: Push-T simulator utilities (JSON in, JSON out, so Python users can diff
 //! against gym-pusht).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use pusht_sim::render::{Scene, encode_gif, encode_png, render};
@@ -37,7 +37,8 @@ pub enum SimCmd {
     ///
     /// The episode starts from the legacy reset of `--seed` and applies the actions of `--actions`
     /// (a JSON file: `[[x, y], ...]` or `{"actions": [[x, y], ...]}`); without actions it is the
-    /// single start frame.
+    /// single start frame. Or, with `--dataset PATH --episode K`, it is episode K of a zarr dataset:
+    /// its recorded states, each with the target of the action taken there.
     Render {
         /// Reset seed (diffusion_policy's legacy sampler) the episode starts from.
         #[arg(long)]
@@ -45,6 +46,12 @@ pub enum SimCmd {
         /// JSON file of actions (absolute target positions).
         #[arg(long)]
         actions: Option<PathBuf>,
+        /// Render an episode of this dataset (a `.zarr` directory) instead of a seed's rollout.
+        #[arg(long, conflicts_with_all = ["seed", "actions"])]
+        dataset: Option<PathBuf>,
+        /// Episode of `--dataset` to render (0-based).
+        #[arg(long, default_value_t = 0, requires = "dataset")]
+        episode: usize,
         /// Output file: `.gif` (animation) or `.png` (last frame).
         #[arg(long)]
         out: PathBuf,
@@ -208,6 +215,8 @@ pub fn run(c: SimCmd) -> Result<()> {
         SimCmd::Render {
             seed,
             actions,
+            dataset,
+            episode,
             out,
             size,
             fps,
@@ -239,9 +248,12 @@ pub fn run(c: SimCmd) -> Result<()> {
                 None => Vec::new(),
             };
             // Episode sources: a seed (+ actions) here; a dataset episode can be added beside it.
-            let scenes = match seed {
-                Some(seed) => seed_episode(&engine, seed, &actions)?,
-                None => bail!("--seed is required (the episode to render starts from its reset)"),
+            let scenes = match (seed, &dataset) {
+                (_, Some(path)) => dataset_episode(path, episode)?,
+                (Some(seed), None) => seed_episode(&engine, seed, &actions)?,
+                (None, None) => bail!(
+                    "--seed or --dataset is required (the episode to render starts from a reset or is recorded)"
+                ),
             };
             let bytes = if ext.as_deref() == Some("png") {
                 encode_png(&render(
@@ -277,4 +289,23 @@ fn seed_episode(engine: &EngineArg, seed: u32, actions: &[[f64; 2]]) -> Result<V
         });
     }
     Ok(scenes)
+}
+
+/// The frames of episode `k` of a dataset: each recorded state (raw angle) with the target of the
+/// action taken in it, where the mouse is at that moment.
+fn dataset_episode(path: &Path, k: usize) -> Result<Vec<Scene>> {
+    let ds = pusht_sim::dataset::PushTDataset::read(path)?;
+    let Some(ep) = ds.episode(k) else {
+        bail!(
+            "--episode {k} is out of range: {} has {} episodes",
+            path.display(),
+            ds.num_episodes()
+        );
+    };
+    Ok(ep
+        .state
+        .iter()
+        .zip(ep.action)
+        .map(|(s, a)| Scene::from_state(&s.map(f64::from), Some(a.map(f64::from))))
+        .collect())
 }

@@ -11,7 +11,8 @@ use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut pos = Vec::new();
-    let (mut threads, mut gif, mut png_dir, mut trace) = (0usize, None::<String>, None::<String>, false);
+    let (mut threads, mut gif, mut png_dir, mut trace) =
+        (0usize, None::<String>, None::<String>, false);
     let mut params = ExpertParams::default();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -20,7 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--gif" => gif = Some(args.next().ok_or("--gif needs a path")?),
             "--trace" => trace = true,
             // Overrides as JSON, e.g. `--params '{"cruise_speed": 19.5, "top_k": 8}'`.
-            "--params" => params = serde_json::from_str(&args.next().ok_or("--params needs JSON")?)?,
+            "--params" => {
+                params = serde_json::from_str(&args.next().ok_or("--params needs JSON")?)?
+            }
             "--png-dir" => png_dir = Some(args.next().ok_or("--png-dir needs a path")?),
             _ => pos.push(a.parse::<u32>().map_err(|_| format!("not a number: {a}"))?),
         }
@@ -45,12 +48,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 s.max_lead,
                 s.sharp,
                 s.reversals,
-                if d.escaped { ", escaped an overlapping spawn" } else { "" }
+                if d.escaped {
+                    ", escaped an overlapping spawn"
+                } else {
+                    ""
+                }
             );
         }
     } else {
         for d in demos.iter().filter(|d| !d.success) {
-            println!("seed {} FAILED after {} steps (coverage {:.3})", d.seed, d.len(), d.coverage);
+            println!(
+                "seed {} FAILED after {} steps (coverage {:.3})",
+                d.seed,
+                d.len(),
+                d.coverage
+            );
         }
     }
     if let (true, Some(d)) = (trace, demos.first()) {
@@ -63,7 +75,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!("{}", DemoSummary::of(&demos));
-    println!("time       {secs:.2} s for {episodes} episodes ({:.3} s per episode)", secs / f64::from(episodes.max(1)));
+    println!(
+        "time       {secs:.2} s for {episodes} episodes ({:.3} s per episode)",
+        secs / f64::from(episodes.max(1))
+    );
     #[cfg(feature = "render")]
     if let Some(first) = demos.first() {
         use pusht_sim::render::{Scene, encode_gif, encode_png, render};
@@ -75,12 +90,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         if let Some(path) = gif {
             std::fs::write(&path, encode_gif(&scenes, 256, 10)?)?;
-            println!("wrote {path} ({} frames of seed {})", scenes.len(), first.seed);
+            println!(
+                "wrote {path} ({} frames of seed {})",
+                scenes.len(),
+                first.seed
+            );
         }
         if let Some(dir) = png_dir {
             std::fs::create_dir_all(&dir)?;
             for (k, s) in scenes.iter().enumerate().step_by(10) {
-                std::fs::write(format!("{dir}/frame_{k:03}.png"), encode_png(&render(s, 256))?)?;
+                std::fs::write(
+                    format!("{dir}/frame_{k:03}.png"),
+                    encode_png(&render(s, 256))?,
+                )?;
             }
         }
     }

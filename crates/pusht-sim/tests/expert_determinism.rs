@@ -33,7 +33,13 @@ fn thread_count_does_not_change_the_output() {
 #[test]
 fn the_planning_seed_changes_the_demonstrations() {
     let base = batch(2, ExpertParams::default());
-    let other = batch(2, ExpertParams { seed: 1, ..ExpertParams::default() });
+    let other = batch(
+        2,
+        ExpertParams {
+            seed: 1,
+            ..ExpertParams::default()
+        },
+    );
     // Same starts (the reset seed decides them), different plans (jitter and tie-breaking).
     for (a, b) in base.iter().zip(&other) {
         assert_eq!(a.state[0], b.state[0]);

@@ -27,11 +27,15 @@ fn demonstrations_succeed_and_stop_at_the_first_success() {
     for d in &demos {
         assert!(d.success, "seed {} failed", d.seed);
         assert!(d.len() < 300);
-        assert_eq!((d.state.len(), d.keypoint.len(), d.n_contacts.len()), (d.len(), d.len(), d.len()));
+        assert_eq!(
+            (d.state.len(), d.keypoint.len(), d.n_contacts.len()),
+            (d.len(), d.len(), d.len())
+        );
         assert_eq!(d.n_contacts[0], 0.0);
         // Re-simulate from the recorded first state: success exactly at the last action.
         let mut env = PushTEnv::new(EnvParams::default()).unwrap();
-        env.reset_to_state(d.state[0].map(f64::from), ResetOrder::Exact).unwrap();
+        env.reset_to_state(d.state[0].map(f64::from), ResetOrder::Exact)
+            .unwrap();
         for (t, a) in d.action.iter().enumerate() {
             let r = env.step([f64::from(a[0]), f64::from(a[1])]).unwrap();
             assert_eq!(r.success, t + 1 == d.len(), "seed {} step {t}", d.seed);
@@ -50,8 +54,18 @@ fn actions_are_mouse_like() {
     let mut total = pusht_sim::expert::Smoothness::default();
     for d in &demos {
         let s = smoothness(&d.state, &d.action);
-        assert!(s.max_step <= params.max_step + 1e-3, "seed {}: step {}", d.seed, s.max_step);
-        assert!(s.max_lead <= params.max_lead + 1e-3, "seed {}: lead {}", d.seed, s.max_lead);
+        assert!(
+            s.max_step <= params.max_step + 1e-3,
+            "seed {}: step {}",
+            d.seed,
+            s.max_step
+        );
+        assert!(
+            s.max_lead <= params.max_lead + 1e-3,
+            "seed {}: lead {}",
+            d.seed,
+            s.max_lead
+        );
         assert!(d.action.iter().flatten().all(|x| (0.0..=512.0).contains(x)));
         total.merge(&s);
     }
@@ -63,11 +77,21 @@ fn actions_are_mouse_like() {
 
 #[test]
 fn step_and_lead_bounds_are_configurable() {
-    let params = ExpertParams { max_step: 8.0, max_lead: 25.0, ..ExpertParams::default() }.check().unwrap();
+    let params = ExpertParams {
+        max_step: 8.0,
+        max_lead: 25.0,
+        ..ExpertParams::default()
+    }
+    .check()
+    .unwrap();
     let demos = generate(&params, 3..5, 2, &|_| {}).unwrap();
     for d in &demos {
         let s = smoothness(&d.state, &d.action);
-        assert!(s.max_step <= 8.0 + 1e-3 && s.max_lead <= 25.0 + 1e-3, "seed {}: {s:?}", d.seed);
+        assert!(
+            s.max_step <= 8.0 + 1e-3 && s.max_lead <= 25.0 + 1e-3,
+            "seed {}: {s:?}",
+            d.seed
+        );
     }
 }
 
@@ -78,7 +102,9 @@ fn escape_of(d: &pusht_sim::expert::Demo) -> (usize, f64) {
         dist_to_t([s[0], s[1]], &pusht_sim::Pose::new(s[2], s[3], s[4])) >= 15.0
     };
     assert!(!clear(0));
-    let out = (0..d.len()).find(|&t| clear(t)).expect("the agent gets out");
+    let out = (0..d.len())
+        .find(|&t| clear(t))
+        .expect("the agent gets out");
     let moved = (d.state[out][2] - d.state[0][2]).hypot(d.state[out][3] - d.state[0][3]);
     (out, f64::from(moved))
 }
@@ -87,17 +113,29 @@ fn escape_of(d: &pusht_sim::expert::Demo) -> (usize, f64) {
 fn an_agent_spawned_in_the_block_is_moved_out_first() {
     let expert = Expert::new(ExpertParams::default()).unwrap();
     // Disk 8 px into the bar's top face: it backs straight out, barely moving the block.
-    let d = expert.demo_from_state([300.0, 293.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0).unwrap();
+    let d = expert
+        .demo_from_state([300.0, 293.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0)
+        .unwrap();
     assert!(d.escaped && d.success);
     let (out, moved) = escape_of(&d);
     assert!(out <= 10 && moved < 10.0, "{out} {moved}");
-    assert!(d.action[0][1] < 293.0, "first move is up, out of the bar: {:?}", d.action[0]);
+    assert!(
+        d.action[0][1] < 293.0,
+        "first move is up, out of the bar: {:?}",
+        d.action[0]
+    );
     // Centre at the block's centre of gravity, deep in the stem: out sideways, the short way.
-    let d = expert.demo_from_state([300.0, 345.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0).unwrap();
+    let d = expert
+        .demo_from_state([300.0, 345.0, 300.0, 300.0, 0.0], ResetOrder::Exact, 0)
+        .unwrap();
     assert!(d.escaped && d.success);
     let (out, _) = escape_of(&d);
     assert!(out <= 20, "{out}");
-    assert!((d.action[0][0] - 300.0).abs() > (d.action[0][1] - 345.0).abs(), "{:?}", d.action[0]);
+    assert!(
+        (d.action[0][0] - 300.0).abs() > (d.action[0][1] - 345.0).abs(),
+        "{:?}",
+        d.action[0]
+    );
 }
 
 #[test]
@@ -121,12 +159,42 @@ fn overlapping_legacy_spawns_are_handled() {
 #[test]
 fn invalid_parameters_name_the_field() {
     for (p, field) in [
-        (ExpertParams { max_step: 0.0, ..Default::default() }, "max_step"),
-        (ExpertParams { max_lead: 5.0, ..Default::default() }, "max_lead"),
-        (ExpertParams { push_steps: vec![3], ..Default::default() }, "push_steps"),
-        (ExpertParams { hull_margin: f64::INFINITY, ..Default::default() }, "hull_margin"),
         (
-            ExpertParams { env: EnvParams { max_episode_steps: 0, ..Default::default() }, ..Default::default() },
+            ExpertParams {
+                max_step: 0.0,
+                ..Default::default()
+            },
+            "max_step",
+        ),
+        (
+            ExpertParams {
+                max_lead: 5.0,
+                ..Default::default()
+            },
+            "max_lead",
+        ),
+        (
+            ExpertParams {
+                push_steps: vec![3],
+                ..Default::default()
+            },
+            "push_steps",
+        ),
+        (
+            ExpertParams {
+                hull_margin: f64::INFINITY,
+                ..Default::default()
+            },
+            "hull_margin",
+        ),
+        (
+            ExpertParams {
+                env: EnvParams {
+                    max_episode_steps: 0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
             "max_episode_steps",
         ),
     ] {

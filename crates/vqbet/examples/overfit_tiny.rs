@@ -57,15 +57,31 @@ fn main() -> vqbet::Result<()> {
     )?;
     println!("trained in {:.1} s -> {out:?}", t0.elapsed().as_secs_f64());
     if let TrainOutcome::Finished { strong, .. } = out {
+        // Score the first sampled action of every step's window against the demonstrated action, and
+        // compare with the trivial "stay where you are" prediction.
         let mut policy = Policy::load(&strong)?;
-        let w = [demos.obs[0]; 5];
-        let mut s = Samples::default();
+        let mut samples = Samples::default();
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-        policy.sample(&[w], 4, 1.0, &mut rng, &mut s)?;
+        let (mut err, mut stay, mut n) = (0.0f64, 0.0f64, 0usize);
+        for e in 0..demos.n_episodes() {
+            let r = demos.episode(e);
+            for t in r.clone() {
+                let mut w = [[0.0f32; vqbet::OBS_DIM]; 5];
+                for (i, o) in w.iter_mut().enumerate() {
+                    *o = demos.obs[(t + i + 1).saturating_sub(5).max(r.start)];
+                }
+                policy.sample(&[w], 1, 1.0, &mut rng, &mut samples)?;
+                let (a, p) = (demos.actions[t], samples.chunk(0, 0)[0]);
+                let o = demos.obs[t];
+                err += ((a[0] - p[0]).powi(2) + (a[1] - p[1]).powi(2)).sqrt() as f64;
+                stay += ((a[0] - o[18]).powi(2) + (a[1] - o[19]).powi(2)).sqrt() as f64;
+                n += 1;
+            }
+        }
         println!(
-            "first expert action {:?}, sampled first actions {:?}",
-            demos.actions[0],
-            (0..4).map(|i| s.chunk(0, i)[0]).collect::<Vec<_>>()
+            "first sampled action vs demonstration over {n} windows: {:.2} px (staying put: {:.2} px)",
+            err / n as f64,
+            stay / n as f64
         );
     }
     Ok(())

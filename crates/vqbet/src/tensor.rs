@@ -108,7 +108,16 @@ pub fn transpose<T: Float>(src: &[T], rows: usize, cols: usize, dst: &mut [T]) {
 /// into `scratch`: faer multiplies two row-major operands 1.5-2.5x faster than a transposed view
 /// when `m` is large (measured on the `[1024 x 640]^T [640 x 1024]` weight gradients of the heads).
 /// The choice depends only on the shape, so results stay deterministic.
-pub fn matmul_tn_scratch<T: Float>(c: &mut [T], a: &[T], b: &[T], m: usize, k: usize, n: usize, acc: Accum, scratch: &mut Vec<T>) {
+pub fn matmul_tn_scratch<T: Float>(
+    c: &mut [T],
+    a: &[T],
+    b: &[T],
+    m: usize,
+    k: usize,
+    n: usize,
+    acc: Accum,
+    scratch: &mut Vec<T>,
+) {
     if m < TN_TRANSPOSE_MIN_M || k < 64 {
         return matmul_tn(c, a, b, m, k, n, acc);
     }
@@ -236,8 +245,12 @@ mod transpose_tests {
     #[test]
     fn wide_tn_products_take_the_transposed_path_and_agree() {
         let (m, k, n) = (TN_TRANSPOSE_MIN_M + 3, 70, 5);
-        let a: Vec<f64> = (0..k * m).map(|i| ((i * 37) % 101) as f64 / 101.0 - 0.5).collect();
-        let b: Vec<f64> = (0..k * n).map(|i| ((i * 53) % 97) as f64 / 97.0 - 0.5).collect();
+        let a: Vec<f64> = (0..k * m)
+            .map(|i| ((i * 37) % 101) as f64 / 101.0 - 0.5)
+            .collect();
+        let b: Vec<f64> = (0..k * n)
+            .map(|i| ((i * 53) % 97) as f64 / 97.0 - 0.5)
+            .collect();
         let mut want = vec![0.0; m * n];
         matmul_tn(&mut want, &a, &b, m, k, n, Accum::Replace);
         let mut got = vec![1.0; m * n];

@@ -88,7 +88,15 @@ fn linear() {
     let w = randv(rows * dout, 1.0, &mut r);
     let mut g = vec![0.0; p.len()];
     let mut dx = vec![0.0; x.len()];
-    lin.backward(&p, &mut g, &x, &w, Some((&mut dx, Accum::Replace)), rows, &mut Vec::new());
+    lin.backward(
+        &p,
+        &mut g,
+        &x,
+        &w,
+        Some((&mut dx, Accum::Replace)),
+        rows,
+        &mut Vec::new(),
+    );
     let f = |p: &[f64], x: &[f64]| {
         let mut y = vec![0.0; rows * dout];
         lin.forward(p, x, &mut y, rows);

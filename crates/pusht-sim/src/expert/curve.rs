@@ -101,6 +101,9 @@ impl Piece {
     }
 }
 
+/// Touching points of the tangents between consecutive turns of a chain.
+type Tangents = Vec<([f64; 2], [f64; 2])>;
+
 /// A curve with a speed limit on every piece.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Curve {
@@ -261,17 +264,17 @@ pub(crate) fn build(spec: &Spec<'_>, sp: &Speeds) -> Curve {
         Turn::tangent_at(spec.entry, spec.dir, -ra),
     ];
     let mut chain: Vec<Turn> = Vec::with_capacity(spec.corners.len() + 2);
-    let mut best: Option<(f64, Vec<Turn>, Vec<([f64; 2], [f64; 2])>)> = None;
+    let mut best: Option<(f64, Vec<Turn>, Tangents)> = None;
     for &d in &deps {
         for &a in &arrs {
             chain.clear();
             chain.push(d);
             chain.extend(spec.corners.iter().map(|c| c.0));
             chain.push(a);
-            if let Some((len, tans)) = chain_length(&chain, spec.start, spec.entry) {
-                if best.as_ref().is_none_or(|b| len < b.0) {
-                    best = Some((len, chain.clone(), tans));
-                }
+            if let Some((len, tans)) = chain_length(&chain, spec.start, spec.entry)
+                && best.as_ref().is_none_or(|b| len < b.0)
+            {
+                best = Some((len, chain.clone(), tans));
             }
         }
     }
@@ -311,11 +314,7 @@ pub(crate) fn build(spec: &Spec<'_>, sp: &Speeds) -> Curve {
 
 /// Length of the chain of tangents and arcs from `start` (on the first turn) to `end` (on the
 /// last), or `None` if a tangent is missing or a corner would be wound round the wrong way.
-fn chain_length(
-    chain: &[Turn],
-    start: [f64; 2],
-    end: [f64; 2],
-) -> Option<(f64, Vec<([f64; 2], [f64; 2])>)> {
+fn chain_length(chain: &[Turn], start: [f64; 2], end: [f64; 2]) -> Option<(f64, Tangents)> {
     let mut tans = Vec::with_capacity(chain.len() - 1);
     for w in chain.windows(2) {
         tans.push(tangent(w[0], w[1])?);

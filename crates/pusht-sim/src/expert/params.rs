@@ -8,7 +8,7 @@ use crate::params::EnvParams;
 
 /// Parameters of the planning expert (unchecked). Build with `ExpertParams::default()` and adjust.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ExpertParams {
     /// The simulator the expert plans in and records from (also its episode step limit,
     /// `max_episode_steps`, default 300).

@@ -143,7 +143,8 @@ impl Planner {
 
         // Stage 2: exact re-simulation of the best few; if none of them makes progress, the
         // next few (up to three batches).
-        self.items.sort_by(|a, b| b.score.total_cmp(&a.score).then(b.key.cmp(&a.key)));
+        self.items
+            .sort_by(|a, b| b.score.total_cmp(&a.score).then(b.key.cmp(&a.key)));
         let mut best: Option<((f64, u64), Plan)> = None;
         let k = self.p.top_k;
         for i in 0..self.items.len().min(3 * k) {
@@ -151,7 +152,9 @@ impl Planner {
                 break;
             }
             let item = self.items[i];
-            let Some((score, plan)) = self.exact(&snap, frame, c0, cursor, item, remaining)? else { continue };
+            let Some((score, plan)) = self.exact(&snap, frame, c0, cursor, item, remaining)? else {
+                continue;
+            };
             if best.as_ref().is_none_or(|b| better((score, item.key), b.0)) {
                 best = Some(((score, item.key), plan));
             }
@@ -243,8 +246,12 @@ impl Planner {
         item: Item,
         remaining: u32,
     ) -> Result<Option<(f64, Plan)>> {
-        let Some((pw, dw, ew)) = self.placed(frame, &self.cands[item.cand]) else { return Ok(None) };
-        let Some(route) = self.router.route(ew) else { return Ok(None) };
+        let Some((pw, dw, ew)) = self.placed(frame, &self.cands[item.cand]) else {
+            return Ok(None);
+        };
+        let Some(route) = self.router.route(ew) else {
+            return Ok(None);
+        };
         self.corner_turns(&route.via, cursor.pos, ew);
         let v = self.p.push_speeds[item.speed];
         let kmax = self.p.push_steps[item.speed];
@@ -269,7 +276,11 @@ impl Planner {
         let mut look = Vec::new();
         while (targets.len() as u32) < remaining {
             let agent = self.scratch.agent_pos();
-            let Some(t) = sampler.next(&path, agent, self.p.accel, self.p.max_step, self.p.max_lead) else { break };
+            let Some(t) =
+                sampler.next(&path, agent, self.p.accel, self.p.max_step, self.p.max_lead)
+            else {
+                break;
+            };
             let t = quantize(t);
             let r = self.scratch.step(t)?;
             targets.push(t);
@@ -289,14 +300,20 @@ impl Planner {
                 None => (c0 - cost) / (n as f64 + self.p.step_penalty),
             };
             if best.as_ref().is_none_or(|b| score > b.0) {
-                let tail = if reached.is_some() { look.clone() } else { Vec::new() };
+                let tail = if reached.is_some() {
+                    look.clone()
+                } else {
+                    Vec::new()
+                };
                 best = Some((score, n, tail));
             }
             if reached.is_some() || progress >= v * f64::from(kmax) {
                 break;
             }
         }
-        let Some((score, n, tail)) = best else { return Ok(None) };
+        let Some((score, n, tail)) = best else {
+            return Ok(None);
+        };
         targets.truncate(n);
         let success = score > SUCCESS_SCORE / 2.0;
         targets.extend(tail);
@@ -307,15 +324,28 @@ impl Planner {
     /// that will follow a push ending at target `last` with heading `h` and speed `speed`, and
     /// restores the state. Returns the cost after them and, if the goal was reached, after how
     /// many steps (its targets are left in `out`).
-    fn look_ahead(&mut self, last: [f64; 2], h: [f64; 2], speed: f64, left: usize, out: &mut Vec<[f64; 2]>) -> Result<(f64, Option<usize>)> {
+    fn look_ahead(
+        &mut self,
+        last: [f64; 2],
+        h: [f64; 2],
+        speed: f64,
+        left: usize,
+        out: &mut Vec<[f64; 2]>,
+    ) -> Result<(f64, Option<usize>)> {
         let saved = self.scratch.snapshot();
         out.clear();
         let r = self.p.turn_radius;
-        let step = (speed + self.p.accel).min(r * self.p.max_turn).min(self.p.max_step);
+        let step = (speed + self.p.accel)
+            .min(r * self.p.max_turn)
+            .min(self.p.max_step);
         let theta = step / r;
         // Turn away from the block's centre of gravity, like most departures.
         let cog = Frame::new(&self.scratch.block_pose()).to_world(crate::geometry::BLOCK_COG);
-        let side = if cross(h, sub(cog, last)) > 0.0 { -1.0 } else { 1.0 };
+        let side = if cross(h, sub(cog, last)) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let m = super::vec2::scale(super::vec2::perp(h), side);
         let mut reached = None;
         for i in 1..=LOOK_AHEAD.min(left) {
@@ -355,7 +385,10 @@ impl Planner {
                 continue;
             };
             let mut last = k;
-            while via.get(last + 1).is_some_and(|v| v.corner.map(|x| x.0) == Some(corner)) {
+            while via
+                .get(last + 1)
+                .is_some_and(|v| v.corner.map(|x| x.0) == Some(corner))
+            {
                 last += 1;
             }
             let after = via.get(last + 1).map_or(end, |v| v.pos);

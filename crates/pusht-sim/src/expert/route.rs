@@ -95,7 +95,11 @@ impl Router {
             let (a, b) = (self.local[i].pos, self.local[(i + 1) % n].pos);
             let d = sub(b, a);
             let len2 = dot(d, d);
-            let t = if len2 > 0.0 { (dot(sub(l, a), d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if len2 > 0.0 {
+                (dot(sub(l, a), d) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let q = axpy(a, t, d);
             let e = dist(q, l);
             if e < best.0 {
@@ -144,7 +148,10 @@ impl Router {
         let steps = (len / SAMPLE).ceil().max(1.0) as usize;
         for k in 0..=steps {
             let x = len * k as f64 / steps as f64;
-            let need = self.clearance.min(sa + SLOPE * x).min(sb + SLOPE * (len - x));
+            let need = self
+                .clearance
+                .min(sa + SLOPE * x)
+                .min(sb + SLOPE * (len - x));
             let t = if len > 0.0 { x / len } else { 0.0 };
             if self.frame.signed_distance(axpy(a, t, d)) < need - 1e-9 {
                 return f64::INFINITY;
@@ -212,11 +219,17 @@ impl Router {
                 let c = self.local[k].corner;
                 (c, self.corners[c])
             });
-            via.push(Via { pos: self.pos[k], corner });
+            via.push(Via {
+                pos: self.pos[k],
+                corner,
+            });
             k = self.prev[k];
         }
         via.reverse();
-        Some(Route { via, length: self.best[e] })
+        Some(Route {
+            via,
+            length: self.best[e],
+        })
     }
 }
 
@@ -264,6 +277,10 @@ mod tests {
         let frame = Frame::new(&Pose::new(256.0, 200.0, 0.0));
         r.prepare(frame, [256.0, 183.0]);
         let route = r.route([320.0, 170.0]).expect("a route");
-        assert!(route.via.first().is_some_and(|v| v.corner.is_none()), "{:?}", route.via);
+        assert!(
+            route.via.first().is_some_and(|v| v.corner.is_none()),
+            "{:?}",
+            route.via
+        );
     }
 }

@@ -99,25 +99,25 @@ impl Frame {
 
     /// Local point → world point.
     #[inline]
-    pub(crate) fn to_world(&self, l: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn to_world(self, l: [f64; 2]) -> [f64; 2] {
         add(self.origin, rotate(l, self.angle))
     }
 
     /// Local direction → world direction.
     #[inline]
-    pub(crate) fn dir_to_world(&self, l: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn dir_to_world(self, l: [f64; 2]) -> [f64; 2] {
         rotate(l, self.angle)
     }
 
     /// World point → local point.
     #[inline]
-    pub(crate) fn to_local(&self, w: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn to_local(self, w: [f64; 2]) -> [f64; 2] {
         rotate(sub(w, self.origin), -self.angle)
     }
 
     /// Signed distance from a world point to the T at this pose.
     #[inline]
-    pub(crate) fn signed_distance(&self, w: [f64; 2]) -> f64 {
+    pub(crate) fn signed_distance(self, w: [f64; 2]) -> f64 {
         signed_distance(self.to_local(w))
     }
 }
@@ -180,7 +180,10 @@ mod tests {
         // From the centre of gravity, 20 px clear: sideways and a little down, away from the bar
         // (straight sideways stays 15 px under it); 35 px would be enough without the bar.
         let (d, t) = exit_direction([0.0, 45.0], 20.0);
-        assert!(d[0].abs() > 0.95 && d[1] > 0.0 && (35.0..=40.0).contains(&t), "{d:?} {t}");
+        assert!(
+            d[0].abs() > 0.95 && d[1] > 0.0 && (35.0..=40.0).contains(&t),
+            "{d:?} {t}"
+        );
     }
 
     #[test]

@@ -147,7 +147,15 @@ impl Mlp {
                 l.backward(p, g, input, dy, dx.take(), rows, transposed);
             } else {
                 let dxi = &mut d_b[..rows * l.din];
-                l.backward(p, g, input, dy, Some((dxi, Accum::Replace)), rows, transposed);
+                l.backward(
+                    p,
+                    g,
+                    input,
+                    dy,
+                    Some((dxi, Accum::Replace)),
+                    rows,
+                    transposed,
+                );
                 relu_backward(&hidden[i - 1][..rows * l.din], dxi);
                 std::mem::swap(d_a, d_b);
             }

@@ -22,7 +22,11 @@ struct Worker {
 }
 
 /// Sums the shard gradients in shard order into `out` (parallel over parameter chunks).
-pub(crate) fn reduce_grads<'a>(out: &mut [f32], n_parts: usize, part: impl Fn(usize) -> &'a [f32] + Sync) {
+pub(crate) fn reduce_grads<'a>(
+    out: &mut [f32],
+    n_parts: usize,
+    part: impl Fn(usize) -> &'a [f32] + Sync,
+) {
     out.par_chunks_mut(1 << 14).enumerate().for_each(|(ci, o)| {
         let (lo, len) = (ci << 14, o.len());
         o.copy_from_slice(&part(0)[lo..lo + len]);
