@@ -15,7 +15,7 @@ impl TrainObserver for Print {
                 phase, total_steps, ..
             } => println!("phase {phase}: {total_steps} steps"),
             TrainEvent::Step { row, steps_per_sec }
-                if row.step % 50 == 0 || row.val_loss.is_some() =>
+                if row.step % if row.phase == 1 { 50 } else { 200 } == 0 =>
             {
                 let val = row
                     .val_loss
@@ -43,7 +43,9 @@ fn main() -> vqbet::Result<()> {
         .unwrap_or_else(|| std::env::temp_dir().join("vqbet-overfit-tiny"));
     let _ = std::fs::remove_dir_all(&dir);
     let demos = toy_demonstrations(24, 40, 0);
-    let cfg = Params::tiny().check()?;
+    let mut params = Params::tiny();
+    params.phase2.steps = 2000;
+    let cfg = params.check()?;
     let t0 = std::time::Instant::now();
     let out = train(
         &cfg,
@@ -57,8 +59,8 @@ fn main() -> vqbet::Result<()> {
     )?;
     println!("trained in {:.1} s -> {out:?}", t0.elapsed().as_secs_f64());
     if let TrainOutcome::Finished { strong, .. } = out {
-        // Score the first sampled action of every step's window against the demonstrated action, and
-        // compare with the trivial "stay where you are" prediction.
+        // Mean absolute error of a sampled chunk against the demonstrated one, over every window,
+        // compared with the trivial prediction "stay at the current position".
         let mut policy = Policy::load(&strong)?;
         let mut samples = Samples::default();
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
@@ -71,15 +73,17 @@ fn main() -> vqbet::Result<()> {
                     *o = demos.obs[(t + i + 1).saturating_sub(5).max(r.start)];
                 }
                 policy.sample(&[w], 1, 1.0, &mut rng, &mut samples)?;
-                let (a, p) = (demos.actions[t], samples.chunk(0, 0)[0]);
-                let o = demos.obs[t];
-                err += ((a[0] - p[0]).powi(2) + (a[1] - p[1]).powi(2)).sqrt() as f64;
-                stay += ((a[0] - o[18]).powi(2) + (a[1] - o[19]).powi(2)).sqrt() as f64;
-                n += 1;
+                for (k, p) in samples.chunk(0, 0).iter().enumerate() {
+                    let a = demos.actions[(t + k).min(r.end - 1)];
+                    let o = demos.obs[t];
+                    err += ((a[0] - p[0]).abs() + (a[1] - p[1]).abs()) as f64;
+                    stay += ((a[0] - o[18]).abs() + (a[1] - o[19]).abs()) as f64;
+                    n += 2;
+                }
             }
         }
         println!(
-            "first sampled action vs demonstration over {n} windows: {:.2} px (staying put: {:.2} px)",
+            "sampled chunks vs demonstrations: {:.2} px mean absolute error (staying put: {:.2} px)",
             err / n as f64,
             stay / n as f64
         );
