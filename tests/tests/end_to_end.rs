@@ -21,7 +21,10 @@ fn demos_train_sweep_report() {
     // Demonstrations, written and read back through the zarr layout.
     let expert = ExpertParams::default().check().unwrap();
     let demos = generate(&expert, 0..6, 2, &|_| {}).unwrap();
-    assert!(demos.iter().all(|d| d.success), "the expert solves these seeds");
+    assert!(
+        demos.iter().all(|d| d.success),
+        "the expert solves these seeds"
+    );
     let zarr = dir.join("demos.zarr");
     to_dataset(demos.iter()).unwrap().write(&zarr).unwrap();
     let ds = pusht_sim::dataset::PushTDataset::read(&zarr).unwrap();
@@ -71,12 +74,19 @@ fn demos_train_sweep_report() {
     )
     .unwrap();
     assert_eq!(p.done, p.total);
-    assert_eq!(store.len(), 5 + 1 + 1 + 5 + 1, "5 baselines, TV-BID and SW-BID at AH = 1; 5 + TV-BID at AH = 3");
+    assert_eq!(
+        store.len(),
+        5 + 1 + 1 + 5 + 1,
+        "5 baselines, TV-BID and SW-BID at AH = 1; 5 + TV-BID at AH = 3"
+    );
 
     let sums = summarise(store.records(), 100);
     let asm = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
     assert!(asm.table1_md.contains("SW-BID") && asm.table2_md.contains("tv-bid(s=1,b=12)"));
-    let tv = sums.iter().find(|s| s.config.selector.name() == "tv-bid" && s.config.ah == 1).unwrap();
+    let tv = sums
+        .iter()
+        .find(|s| s.config.selector.name() == "tv-bid" && s.config.ah == 1)
+        .unwrap();
     assert!(tv.mean_tvd.is_some_and(|t| (0.0..=1.0).contains(&t)));
     assert!(tv.mean_latent_diff.is_some());
     std::fs::remove_dir_all(&dir).unwrap();
