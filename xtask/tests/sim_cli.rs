@@ -227,7 +227,7 @@ fn bad_input_is_a_clear_error() {
     fails_with(
         &["sim", "render", "--out", gif_no_seed.to_str().unwrap()],
         "",
-        "--seed is required",
+        "--seed or --dataset is required",
     );
     assert!(!gif_no_seed.exists());
     let actions = dir.join("actions.json");
