@@ -3,35 +3,10 @@
 //! and bad arguments fail cleanly (message naming the problem, exit code 1, no panic, no output).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .env("CI", "1")
-        .output()
-        .expect("running xtask")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn assert_clean_failure(out: &Output, needle: &str) {
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    assert!(
-        err.contains(needle),
-        "stderr does not mention {needle:?}: {err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(
-        out.stdout.is_empty(),
-        "partial stdout: {}",
-        text(&out.stdout)
-    );
-}
+mod common;
+use common::{assert_clean_failure, text, xtask};
 
 /// A fresh temporary directory for one test.
 fn tmp(name: &str) -> PathBuf {
