@@ -133,11 +133,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     // Stage 2: training.
     let redo_train = redo_demos || force(Stage::Train);
-    if redo_train
-        && paths.run_dir.exists()
-        && (force(Stage::Train) || redo_demos)
-        && paths.strong().exists()
-    {
+    // New demonstrations or --force train: start the run over (a partial run is not resumed).
+    if redo_train && paths.run_dir.exists() {
         std::fs::remove_dir_all(&paths.run_dir)
             .with_context(|| format!("removing {}", paths.run_dir.display()))?;
     }
