@@ -49,6 +49,10 @@ pub struct DemosArgs {
     /// Largest distance between a target and the agent, px (default 60); overrides `--params`.
     #[arg(long)]
     pub max_lead: Option<f64>,
+    /// Gaussian noise on every executed target, px (default 0); the clean target is recorded
+    /// (DART-style recovery data); overrides `--params`.
+    #[arg(long)]
+    pub exec_noise: Option<f64>,
     /// Print the summary as one line of JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -87,6 +91,9 @@ fn expert_params(a: &DemosArgs) -> Result<ExpertParams> {
     }
     if let Some(v) = a.max_lead {
         p.max_lead = v;
+    }
+    if let Some(v) = a.exec_noise {
+        p.exec_noise = v;
     }
     Ok(p)
 }

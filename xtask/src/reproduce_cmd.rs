@@ -123,7 +123,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let redo_demos = force(Stage::Demos) || !paths.dataset.exists();
     if redo_demos {
         eprintln!("[1/4] demonstrations → {}", paths.dataset.display());
-        generate_demos(cfg.demos.episodes, cfg.demos.seed_start, &paths.dataset)?;
+        generate_demos(&cfg.demos, &paths.dataset)?;
     } else {
         eprintln!("[1/4] demonstrations: cached {}", paths.dataset.display());
     }
@@ -364,13 +364,14 @@ fn gifs(
 
 /// Generates `episodes` expert demonstrations from reset seeds `seed_start..` and writes the successful
 /// ones to `out` (replacing an older dataset there).
-fn generate_demos(episodes: usize, seed_start: u64, out: &Path) -> Result<()> {
-    use pusht_sim::expert::{ExpertParams, generate, to_dataset};
+fn generate_demos(spec: &eval::pipeline::DemosSpec, out: &Path) -> Result<()> {
+    use pusht_sim::expert::{generate, to_dataset};
+    let (episodes, seed_start) = (spec.episodes, spec.seed_start);
     let end = seed_start + episodes as u64;
     if end > u64::from(u32::MAX) {
         bail!("demos.seed_start + demos.episodes = {end} does not fit a u32 reset seed");
     }
-    let params = ExpertParams::default().check()?;
+    let params = spec.expert.clone().check()?;
     let pb = bar(episodes as u64, "demos");
     let t = Instant::now();
     let demos = generate(&params, seed_start as u32..end as u32, 0, &|_| pb.inc(1))?;

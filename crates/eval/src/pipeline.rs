@@ -30,6 +30,9 @@ pub struct DemosSpec {
     pub episodes: usize,
     /// Reset seed of the first episode (legacy diffusion_policy sampler).
     pub seed_start: u64,
+    /// The planning expert's parameters (missing fields keep their defaults).
+    #[serde(default)]
+    pub expert: pusht_sim::expert::ExpertParams,
 }
 
 /// Report settings.
@@ -99,6 +102,15 @@ pub fn fingerprint<T: Serialize>(value: &T) -> String {
     format!("{:012x}", h >> 16)
 }
 
+/// The expert of both presets: defaults plus 4 px of execution noise (recorded actions stay clean), which
+/// raised the `cpu` VQ-BeT's vanilla success from 60 % to 82 % (crates/vqbet/README.md).
+fn demo_expert() -> pusht_sim::expert::ExpertParams {
+    pusht_sim::expert::ExpertParams {
+        exec_noise: 4.0,
+        ..Default::default()
+    }
+}
+
 impl ReproduceConfig {
     /// `quick` (the default: a few minutes on 2 cores; its numbers are not meaningful) or `paper` (the
     /// full protocol of §4: 200 demonstrations, the `cpu` VQ-BeT, the whole grid, 3 seeds).
@@ -122,6 +134,7 @@ impl ReproduceConfig {
             demos: DemosSpec {
                 episodes: 100,
                 seed_start: 0,
+                expert: demo_expert(),
             },
             train,
             sweep: SweepSpec {
@@ -158,6 +171,7 @@ impl ReproduceConfig {
             demos: DemosSpec {
                 episodes: 200,
                 seed_start: 0,
+                expert: demo_expert(),
             },
             train: vqbet::Params::cpu(),
             sweep: SweepSpec {
@@ -195,6 +209,11 @@ impl ReproduceConfig {
                 "demos.episodes must be >= 2 (one is held out for validation)".into(),
             ));
         }
+        self.demos
+            .expert
+            .clone()
+            .check()
+            .map_err(|e| EvalError::Config(format!("demos.expert: {e}")))?;
         self.train
             .clone()
             .check()
@@ -262,6 +281,9 @@ mod tests {
         let pc = c.paths(Path::new("r"));
         assert_ne!(pa.dataset, pc.dataset);
         assert_ne!(pa.run_dir, pc.run_dir);
+        let mut d = a.clone();
+        d.demos.expert.exec_noise += 1.0;
+        assert_ne!(pa.dataset, d.paths(Path::new("r")).dataset);
     }
 
     #[test]
@@ -277,5 +299,12 @@ mod tests {
         let mut bad = c.clone();
         bad.sweep.grid.bins = vec![0];
         assert!(bad.check().unwrap_err().to_string().contains("grid.bins"));
+        let mut bad = c.clone();
+        bad.demos.expert.exec_noise = -2.0;
+        let msg = bad.check().unwrap_err().to_string();
+        assert!(
+            msg.contains("demos.expert") && msg.contains("exec_noise"),
+            "{msg}"
+        );
     }
 }

@@ -46,3 +46,30 @@ fn the_planning_seed_changes_the_demonstrations() {
     }
     assert!(base.iter().zip(&other).any(|(a, b)| a.action != b.action));
 }
+
+#[test]
+fn execution_noise_is_deterministic_and_records_clean_targets() {
+    let noisy = ExpertParams {
+        exec_noise: 4.0,
+        ..ExpertParams::default()
+    };
+    let a = batch(1, noisy.clone());
+    let b = batch(2, noisy.clone());
+    assert_eq!(a, b, "noise comes from per-episode streams");
+    let clean = batch(2, ExpertParams::default());
+    assert!(a.iter().zip(&clean).any(|(n, c)| n.state != c.state));
+    // Recorded actions are the expert's own targets: they keep the mouse-like step bound even
+    // though the executed (noisy) targets would break it now and then.
+    let max_step = noisy.max_step as f32 + 1e-3;
+    for d in &a {
+        assert!(d.success, "seed {} fails with 4 px noise", d.seed);
+        for w in d.action.windows(2) {
+            let step = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+            assert!(step <= max_step, "seed {}: recorded step {step} px", d.seed);
+        }
+    }
+    // The replay of clean targets no longer reproduces a noisy episode.
+    let mut env = pusht_sim::PushTEnv::new(noisy.env.clone()).unwrap();
+    let r = pusht_sim::expert::replay_episode(&mut env, 0, &a[0].state, &a[0].action).unwrap();
+    assert!(!r.exact && r.max_position_error > 0.0);
+}

@@ -182,6 +182,13 @@ fn invalid_parameters_name_the_field() {
         ),
         (
             ExpertParams {
+                exec_noise: -1.0,
+                ..Default::default()
+            },
+            "exec_noise",
+        ),
+        (
+            ExpertParams {
                 hull_margin: f64::INFINITY,
                 ..Default::default()
             },

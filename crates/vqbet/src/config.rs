@@ -306,7 +306,7 @@ impl Params {
         };
         p.heads.hidden = vec![256, 256];
         p.phase2 = Phase2Params {
-            steps: 12_000,
+            steps: 14_000,
             batch_size: 256,
             lr: 3e-4,
             betas: [0.9, 0.999],

@@ -28,6 +28,17 @@ fn shipped_presets_match_the_builtin_ones() {
     }
 }
 
+#[test]
+fn the_timed_official_config_is_the_official_one_with_a_shorter_schedule() {
+    let timed = Params::load(&config_dir().join("vqbet-official-timed.toml")).unwrap();
+    let mut want = Params::official();
+    want.phase1.steps = 3000;
+    want.phase2.steps = 2600;
+    want.phase2.checkpoint_every = 500;
+    want.phase2.val_every = 500;
+    assert_eq!(timed, want);
+}
+
 fn parse_err(text: &str) -> String {
     match Params::from_toml_str(text, "test.toml") {
         Err(e @ Error::ConfigParse { .. }) => e.to_string(),

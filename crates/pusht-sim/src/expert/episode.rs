@@ -17,7 +17,7 @@ use super::vec2::{axpy, dist, norm, sub, unit};
 use crate::env::{Obs, PushTEnv, ResetOrder};
 use crate::error::{Result, SimError};
 use crate::geometry::{AGENT_RADIUS, keypoints};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Most steps spent moving the agent out of an overlapping spawn.
@@ -73,6 +73,16 @@ struct Recorder {
     cursor: Cursor,
     contacts: u32,
     done: bool,
+    /// `exec_noise` (px) and its own stream, so noise never changes the planning randomness.
+    noise: f64,
+    noise_rng: ChaCha8Rng,
+}
+
+/// One standard normal draw (Box-Muller; `u1` in (0, 1]).
+fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 fn state_f32(o: &Obs) -> [f32; 5] {
@@ -96,7 +106,16 @@ impl Recorder {
             .push(keypoints(&obs.block()).map(|k| [k[0] as f32, k[1] as f32]));
         self.demo.action.push([target[0] as f32, target[1] as f32]);
         self.demo.n_contacts.push(self.contacts.div_ceil(10) as f32);
-        let r = self.env.step(target)?;
+        let executed = if self.noise > 0.0 {
+            let mut e = target;
+            for v in &mut e {
+                *v += self.noise * std_normal(&mut self.noise_rng);
+            }
+            e
+        } else {
+            target
+        };
+        let r = self.env.step(executed)?;
         self.contacts = r.n_contacts;
         let d = dist(target, self.cursor.pos);
         if let Some(h) = unit(sub(target, self.cursor.pos)) {
@@ -151,6 +170,8 @@ impl Expert {
         env.reset_to_state(s0, ResetOrder::Exact)?;
         let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
         rng.set_stream(stream);
+        let mut noise_rng = ChaCha8Rng::seed_from_u64(p.seed ^ 0x6e6f_6973_6500_0000);
+        noise_rng.set_stream(stream);
         let mut rec = Recorder {
             cursor: Cursor {
                 pos: env.agent_pos(),
@@ -171,6 +192,8 @@ impl Expert {
             },
             contacts: 0,
             done: false,
+            noise: p.exec_noise,
+            noise_rng,
         };
         rec.demo.coverage = rec.env.coverage();
         self.escape(&mut rec)?;
@@ -186,7 +209,7 @@ impl Expert {
                 }
             }
             debug_assert!(
-                !plan.success || rec.demo.success,
+                !plan.success || rec.demo.success || p.exec_noise > 0.0,
                 "execution diverged from the plan"
             );
         }

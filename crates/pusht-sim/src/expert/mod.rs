@@ -34,6 +34,11 @@
 //!   by it), stays within `max_lead` px of the agent (it waits for the agent otherwise), and
 //!   inside the 512 × 512 window; targets are rounded to `f32` before they are simulated, as they
 //!   are recorded.
+//! * **Execution noise** (`exec_noise`, default 0): Gaussian noise of that many px is added to
+//!   every executed target while the clean target is recorded (DART, Laskey et al. 2017). The
+//!   noise-free expert's states follow its own plans exactly, so a policy that drifts off them
+//!   has never seen a correction; with noise, every replan starts from a perturbed state and the
+//!   demonstrations show how to recover. A replay of a noisy demonstration is no longer exact.
 //! * An agent that **spawns overlapping** the block is first moved out of it, closed loop, along
 //!   the shortest straight way out (the escape is part of the recorded demonstration).
 //! * **Determinism**: the planning randomness (contact and angle jitter, tie-breaking) comes from a

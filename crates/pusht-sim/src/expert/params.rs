@@ -71,6 +71,13 @@ pub struct ExpertParams {
     pub escape_clearance: f64,
     /// Target speed of that escape (px/step). Default 8.
     pub escape_speed: f64,
+
+    /// Standard deviation of Gaussian noise added to every *executed* target (px, per axis); the
+    /// dataset records the clean target the expert chose. Default 0 (off). A few pixels of noise
+    /// (DART, Laskey et al. 2017) make the expert visit and correct states a policy drifts into,
+    /// which a noise-free expert that plans in the evaluating simulator never shows. With noise a
+    /// replay of the recorded actions no longer reproduces the episode exactly.
+    pub exec_noise: f64,
 }
 
 impl Default for ExpertParams {
@@ -100,6 +107,7 @@ impl Default for ExpertParams {
             max_lead: 60.0,
             escape_clearance: 5.0,
             escape_speed: 8.0,
+            exec_noise: 0.0,
         }
     }
 }
@@ -184,6 +192,13 @@ impl ExpertParams {
             0.0,
             0.5,
             "must be in [0, 0.5] rad",
+        )?;
+        in_range(
+            "exec_noise",
+            self.exec_noise,
+            0.0,
+            50.0,
+            "must be in [0, 50] px",
         )?;
         in_range(
             "max_step",

@@ -1,0 +1,59 @@
+//! Open-loop prediction error of a VQ-BeT checkpoint on a dataset: for every step of every episode, the
+//! policy sees the demonstration's own observation window and its chunk is compared with the
+//! demonstration's next actions (mean absolute error per coordinate, pixels), separately for the
+//! training and the held-out episodes of the checkpoint's own split.
+//!
+//! ```text
+//! cargo run --release -p eval --example open_loop_error -- data/pusht_expert.zarr runs/vqbet/strong.safetensors [T]
+//! ```
+
+use pusht_sim::dataset::PushTDataset;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        return Err(
+            "usage: open_loop_error <dataset.zarr> <checkpoint.safetensors> [temperature]".into(),
+        );
+    }
+    let temperature: f32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1e-3);
+    let demos = eval::bridge::demonstrations(&PushTDataset::read(&args[1])?)?;
+    let mut policy = vqbet::Policy::load(std::path::Path::new(&args[2]))?;
+    let cfg = policy.model().cfg.clone();
+    let split = vqbet::data::split_episodes(demos.n_episodes(), cfg.data.val_fraction, cfg.seed);
+    let l = policy.chunk_len();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut out = vqbet::Samples::default();
+    for (name, eps) in [("train", &split.train), ("val", &split.val)] {
+        let (mut first, mut chunk, mut n) = (0f64, 0f64, 0usize);
+        for &e in eps.iter() {
+            let r = demos.episode(e);
+            for t in r.clone() {
+                let mut w = [[0f32; 20]; 5];
+                for (i, slot) in w.iter_mut().enumerate() {
+                    *slot = demos.obs[(t + i + 1).saturating_sub(5).max(r.start)];
+                }
+                policy.sample(std::slice::from_ref(&w), 1, temperature, &mut rng, &mut out)?;
+                let c = out.chunk(0, 0);
+                for (k, a) in c.iter().enumerate().take(l) {
+                    let d = demos.actions[(t + k).min(r.end - 1)];
+                    let err = f64::from((a[0] - d[0]).abs() + (a[1] - d[1]).abs()) / 2.0;
+                    chunk += err;
+                    if k == 0 {
+                        first += err;
+                    }
+                }
+                n += 1;
+            }
+        }
+        println!(
+            "{name}: {} episodes, {n} steps, first-action L1 {:.2} px, chunk L1 {:.2} px",
+            eps.len(),
+            first / n as f64,
+            chunk / (n * l) as f64
+        );
+    }
+    Ok(())
+}
