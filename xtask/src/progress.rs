@@ -1,15 +1,29 @@
-//! Progress bars for long work: shown on a terminal, hidden when `CI` is set or stderr is not a TTY.
+//! Progress bars for long work: drawn on a terminal, a plain line every 30 s when stderr is redirected
+//! (a log file, `nohup`), hidden when `CI` is set.
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
 use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
-/// A progress bar of `len` steps with a message, ETA and rate; hidden in CI and when stderr is redirected.
+/// How often a redirected bar writes its line.
+const LOG_EVERY: Duration = Duration::from_secs(30);
+
+fn in_ci() -> bool {
+    std::env::var_os("CI").is_some()
+}
+
+/// A progress bar of `len` steps with a message, ETA and rate.
 pub fn bar(len: u64, what: &str) -> ProgressBar {
-    let hidden = std::env::var_os("CI").is_some() || !std::io::stderr().is_terminal();
-    let pb = if hidden {
+    let pb = if in_ci() {
         ProgressBar::hidden()
-    } else {
+    } else if std::io::stderr().is_terminal() {
         ProgressBar::new(len)
+    } else {
+        ProgressBar::with_draw_target(
+            Some(len),
+            ProgressDrawTarget::term_like(Box::new(LogLines::default())),
+        )
     };
     pb.set_style(
         ProgressStyle::with_template(
@@ -20,4 +34,64 @@ pub fn bar(len: u64, what: &str) -> ProgressBar {
     );
     pb.set_prefix(what.to_string());
     pb
+}
+
+/// Prints a message above `pb` on a terminal, or as a plain stderr line otherwise (so logs keep it).
+pub fn say(pb: &ProgressBar, msg: impl AsRef<str>) {
+    if !pb.is_hidden() && std::io::stderr().is_terminal() {
+        pb.println(msg);
+    } else {
+        eprintln!("{}", msg.as_ref());
+    }
+}
+
+/// A draw target for redirected stderr: the bar's line at most every [`LOG_EVERY`], no cursor moves.
+#[derive(Debug, Default)]
+struct LogLines {
+    last: Mutex<Option<Instant>>,
+}
+
+impl LogLines {
+    fn line(&self, s: &str) -> std::io::Result<()> {
+        let s = s.trim();
+        if s.is_empty() {
+            return Ok(());
+        }
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        if last.is_none_or(|t| t.elapsed() >= LOG_EVERY) {
+            *last = Some(Instant::now());
+            eprintln!("{s}");
+        }
+        Ok(())
+    }
+}
+
+impl TermLike for LogLines {
+    fn width(&self) -> u16 {
+        120
+    }
+    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.line(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        self.line(s)
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        Ok(())
+    }
 }

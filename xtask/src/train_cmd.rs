@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use vqbet::train::{CheckpointKind, TrainEvent, TrainObserver, TrainOptions, TrainOutcome};
 
-use crate::progress::bar;
+use crate::progress::{bar, say};
 
 /// Arguments of `train`.
 #[derive(clap::Args)]
@@ -92,22 +92,30 @@ impl TrainObserver for BarObserver {
                 tuples_used,
             } => {
                 if !self.quiet {
-                    self.pb.println(format!(
-                        "codebook usage: {codes_used:?} codes per layer, {tuples_used} tuples"
-                    ));
+                    say(
+                        &self.pb,
+                        format!(
+                            "codebook usage: {codes_used:?} codes per layer, {tuples_used} tuples"
+                        ),
+                    );
                 }
             }
             TrainEvent::CheckpointSaved { path, kind } => {
                 if !self.quiet && *kind != CheckpointKind::Periodic {
-                    self.pb
-                        .println(format!("saved {kind:?} checkpoint {}", path.display()));
+                    say(
+                        &self.pb,
+                        format!("saved {kind:?} checkpoint {}", path.display()),
+                    );
                 }
             }
             TrainEvent::Resumed { path, phase, step } => {
-                self.pb.println(format!(
-                    "resuming from {} (phase {phase}, step {step})",
-                    path.display()
-                ));
+                say(
+                    &self.pb,
+                    format!(
+                        "resuming from {} (phase {phase}, step {step})",
+                        path.display()
+                    ),
+                );
             }
         }
     }

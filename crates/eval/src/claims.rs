@@ -86,6 +86,16 @@ fn combine(vs: &[Verdict]) -> Verdict {
     }
 }
 
+/// For claims about "almost all" cells: every cell but at most one holds and none contradicts.
+fn combine_almost_all(vs: &[Verdict]) -> Verdict {
+    let holds = vs.iter().filter(|v| **v == Verdict::Holds).count();
+    if vs.len() >= 2 && holds + 1 >= vs.len() && !vs.contains(&Verdict::DoesNotHold) {
+        Verdict::Holds
+    } else {
+        combine(vs)
+    }
+}
+
 fn noises(sums: &[ConfigSummary]) -> Vec<f64> {
     let mut n: Vec<f64> = sums.iter().map(|s| s.config.noise).collect();
     n.sort_by(f64::total_cmp);
@@ -161,14 +171,19 @@ pub fn check(sums: &[ConfigSummary], bins: usize) -> Vec<Claim> {
         {
             vs.push(better(open, closed));
             ev.push(format!(
-                "η={n}: AH=3 {:.1} vs AH=1 {:.1}",
-                open.success_mean, closed.success_mean
+                "η={n}: AH=3 {:.1} [{:.1}, {:.1}] vs AH=1 {:.1} [{:.1}, {:.1}]",
+                open.success_mean,
+                open.success_ci.0,
+                open.success_ci.1,
+                closed.success_mean,
+                closed.success_ci.0,
+                closed.success_ci.1
             ));
         }
     }
     claims.push(Claim {
         statement: "Open-loop TV-BID beats closed-loop TV-BID at almost all noise levels".into(),
-        verdict: combine(&vs),
+        verdict: combine_almost_all(&vs),
         evidence: ev.join("; "),
     });
 
@@ -271,5 +286,21 @@ mod tests {
             .find(|c| c.statement.starts_with("Open loop"))
             .unwrap();
         assert_eq!(open.verdict, Verdict::NotRun);
+    }
+
+    #[test]
+    fn almost_all_tolerates_one_inconclusive_cell_but_no_contradiction() {
+        use Verdict::*;
+        assert_eq!(combine_almost_all(&[Holds, Holds, Inconclusive]), Holds);
+        assert_eq!(
+            combine_almost_all(&[Holds, Inconclusive, Inconclusive]),
+            Inconclusive
+        );
+        assert_eq!(
+            combine_almost_all(&[Holds, Holds, DoesNotHold]),
+            Inconclusive
+        );
+        assert_eq!(combine_almost_all(&[Inconclusive]), Inconclusive);
+        assert_eq!(combine(&[Holds, Holds, Inconclusive]), Inconclusive);
     }
 }

@@ -106,6 +106,21 @@ impl LineChart {
         Ok(Rendered { svg, png })
     }
 
+    /// The legend goes where the lines are not: upper right when they mostly fall, upper left otherwise.
+    fn legend_position(&self) -> SeriesLabelPosition {
+        let falling = self
+            .series
+            .iter()
+            .filter(|s| s.points.len() >= 2)
+            .filter(|s| s.points[s.points.len() - 1].1 < s.points[0].1)
+            .count();
+        if 2 * falling > self.series.len() {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::UpperLeft
+        }
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         root: DrawingArea<DB, plotters::coord::Shift>,
@@ -161,7 +176,7 @@ impl LineChart {
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(self.legend_position())
             .draw()
             .map_err(err)?;
         root.present().map_err(err)?;
