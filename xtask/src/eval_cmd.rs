@@ -1,7 +1,7 @@
 //! `cargo xtask eval`: score a VQ-BeT checkpoint on Push-T with any selector, action horizon and noise.
 
 use anyhow::{Context, Result, bail};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use eval::grid::{RunConfig, SelectorSpec};
@@ -70,6 +70,27 @@ pub struct EvalArgs {
     threads: Option<usize>,
 }
 
+/// Loads `--checkpoint` and, when `selector` uses one, the weak policy (`--weak`, default
+/// `weak.safetensors` beside the checkpoint); otherwise the strong policy stands in for it.
+pub fn load_policies(
+    checkpoint: &Path,
+    weak: Option<&Path>,
+    name: &str,
+    selector: &SelectorSpec,
+) -> Result<(VqBetPolicy, VqBetPolicy)> {
+    let strong = VqBetPolicy::load(checkpoint).context("--checkpoint")?;
+    if !selector.needs_weak() {
+        return Ok((strong.clone(), strong));
+    }
+    let path = weak.map_or_else(
+        || checkpoint.with_file_name("weak.safetensors"),
+        Path::to_path_buf,
+    );
+    let weak = VqBetPolicy::load(&path)
+        .with_context(|| format!("--weak (selector {name} needs a weak policy)"))?;
+    Ok((strong, weak))
+}
+
 /// The selector named `name` with the swept hyper-parameters `s`, `bins`, `window`.
 pub fn selector_spec(name: &str, s: f64, bins: usize, window: usize) -> Result<SelectorSpec> {
     Ok(match name {
@@ -111,17 +132,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         env_seed_start: a.seed_start,
         ..RolloutParams::default()
     };
-    let strong = VqBetPolicy::load(&a.checkpoint).context("--checkpoint")?;
-    let weak = if selector.needs_weak() {
-        let path = a
-            .weak
-            .clone()
-            .unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
-        VqBetPolicy::load(&path)
-            .with_context(|| format!("--weak (selector {} needs a weak policy)", a.selector))?
-    } else {
-        strong.clone()
-    };
+    let (strong, weak) = load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()

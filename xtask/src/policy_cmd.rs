@@ -5,7 +5,6 @@ use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 use eval::grid::RunConfig;
-use eval::policy::VqBetPolicy;
 use eval::serve::{ServeParams, Server};
 
 /// `policy` subcommands.
@@ -62,16 +61,8 @@ pub struct ServeArgs {
 pub fn run(c: PolicyCmd) -> Result<()> {
     let PolicyCmd::Serve(a) = c;
     let selector = crate::eval_cmd::selector_spec(&a.selector, a.s, a.bins, a.window)?;
-    let strong = VqBetPolicy::load(&a.checkpoint).context("--checkpoint")?;
-    let weak = if selector.needs_weak() {
-        let p = a
-            .weak
-            .clone()
-            .unwrap_or_else(|| a.checkpoint.with_file_name("weak.safetensors"));
-        VqBetPolicy::load(&p).context("--weak")?
-    } else {
-        strong.clone()
-    };
+    let (strong, weak) =
+        crate::eval_cmd::load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
     let params = ServeParams {
         config: RunConfig {
             ah: a.ah,

@@ -21,36 +21,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let temperature: f32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1e-3);
     let demos = eval::bridge::demonstrations(&PushTDataset::read(&args[1])?)?;
     let mut policy = vqbet::Policy::load(std::path::Path::new(&args[2]))?;
-    let cfg = policy.model().cfg.clone();
-    let split = vqbet::data::split_episodes(demos.n_episodes(), cfg.data.val_fraction, cfg.seed);
+    // The training code's own split, windows and padded target chunks.
+    let prep = vqbet::data::Prepared::new(&demos, &policy.model().cfg)?;
     let l = policy.chunk_len();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut out = vqbet::Samples::default();
-    for (name, eps) in [("train", &split.train), ("val", &split.val)] {
-        let (mut first, mut chunk, mut n) = (0f64, 0f64, 0usize);
-        for &e in eps.iter() {
-            let r = demos.episode(e);
-            for t in r.clone() {
-                let mut w = [[0f32; 20]; 5];
-                for (i, slot) in w.iter_mut().enumerate() {
-                    *slot = demos.obs[(t + i + 1).saturating_sub(5).max(r.start)];
+    for (name, win, episodes) in [
+        ("train", &prep.train, prep.split.train.len()),
+        ("val", &prep.val, prep.split.val.len()),
+    ] {
+        let (mut first, mut chunk) = (0f64, 0f64);
+        for (tokens, &t) in win.tokens.chunks_exact(win.obs_window).zip(&win.steps) {
+            let mut w = [[0f32; 20]; 5];
+            for (slot, &s) in w.iter_mut().zip(tokens) {
+                *slot = demos.obs[s as usize];
+            }
+            policy.sample(std::slice::from_ref(&w), 1, temperature, &mut rng, &mut out)?;
+            let target = &prep.chunks[t as usize * prep.chunk_dim..][..prep.chunk_dim];
+            for (k, (a, d)) in out
+                .chunk(0, 0)
+                .iter()
+                .zip(target.chunks_exact(2))
+                .enumerate()
+            {
+                let err = f64::from((a[0] - d[0]).abs() + (a[1] - d[1]).abs()) / 2.0;
+                chunk += err;
+                if k == 0 {
+                    first += err;
                 }
-                policy.sample(std::slice::from_ref(&w), 1, temperature, &mut rng, &mut out)?;
-                let c = out.chunk(0, 0);
-                for (k, a) in c.iter().enumerate().take(l) {
-                    let d = demos.actions[(t + k).min(r.end - 1)];
-                    let err = f64::from((a[0] - d[0]).abs() + (a[1] - d[1]).abs()) / 2.0;
-                    chunk += err;
-                    if k == 0 {
-                        first += err;
-                    }
-                }
-                n += 1;
             }
         }
+        let n = win.steps.len();
         println!(
-            "{name}: {} episodes, {n} steps, first-action L1 {:.2} px, chunk L1 {:.2} px",
-            eps.len(),
+            "{name}: {episodes} episodes, {n} steps, first-action L1 {:.2} px, chunk L1 {:.2} px",
             first / n as f64,
             chunk / (n * l) as f64
         );
