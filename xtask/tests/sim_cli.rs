@@ -45,7 +45,7 @@ fn fails_with(args: &[&str], stdin: &str, needle: &str) {
 
 fn reference(name: &str) -> serde_json::Value {
     let path = format!(
-        "{}/../../shared/reference/data/{name}",
+        "{}/../crates/pusht-sim/tests/data/{name}",
         env!("CARGO_MANIFEST_DIR")
     );
     serde_json::from_str(&std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}")))

@@ -91,7 +91,7 @@ fn main() {
     let golden = std::env::args().nth(1).unwrap_or_else(|| {
         concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/reference/data/golden_rollouts.json"
+            "/tests/data/golden_rollouts.json"
         )
         .into()
     });

@@ -47,8 +47,8 @@
 //!
 //! # Fidelity
 //!
-//! Replaying gym-pusht's golden rollouts (`shared/reference/data/golden_rollouts.json`, 6 × 300
-//! scripted steps) and the committed wall/corner/overlap rollouts (`tests/data`, made by
+//! Replaying gym-pusht's golden rollouts (`tests/data/golden_rollouts.json`, 6 × 300 scripted
+//! steps) and the committed wall/corner/overlap rollouts (`tests/data`, made by
 //! `scripts/pusht_reference_rollouts.py`), block error = distance between body origins (px) and
 //! angle difference (rad); reproduce with `cargo run --release -p pusht-sim --example fidelity`:
 //!

@@ -1,7 +1,7 @@
 //! Fidelity against gym-pusht 0.1.8: the golden rollouts and the wall/corner/overlap fixture.
 //!
-//! Reference data: `shared/reference/data/golden_rollouts.json` (6 rollouts × 300 scripted steps
-//! of gym-pusht with pymunk 6.11.1) and `tests/data/reference_rollouts.json` (7 × 120 steps, made by
+//! Reference data: `tests/data/golden_rollouts.json` (6 rollouts × 300 scripted steps of
+//! gym-pusht with pymunk 6.11.1, see `tests/data/README.md`) and `tests/data/reference_rollouts.json` (7 × 120 steps, made by
 //! `scripts/pusht_reference_rollouts.py`). Block errors are the distance between body origins (px)
 //! and the wrapped angle difference (rad).
 

@@ -1,6 +1,6 @@
 //! Resets: diffusion_policy's legacy sampler and set order, `reset_to_state` orders, bad input.
 //!
-//! Reference: `shared/reference/data/dp_eval_inits.json` (56 evaluation starts: train seeds 0..5,
+//! Reference: `tests/data/dp_eval_inits.json` (56 evaluation starts: train seeds 0..5,
 //! test seeds 100000..100049; `sampled` = numpy `RandomState(seed)` draw, `obs` = first observation
 //! after the legacy set order and one settle substep, computed with diffusion_policy's code).
 

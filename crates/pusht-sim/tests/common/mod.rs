@@ -4,12 +4,9 @@
 
 use serde_json::Value;
 
-/// `shared/reference/data/NAME` beside the repository (CI checks `shared/` out at the same place).
+/// `tests/data/NAME`: the committed gym-pusht reference data (see `tests/data/README.md`).
 pub fn reference_path(name: &str) -> String {
-    format!(
-        "{}/../../../shared/reference/data/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Parses a JSON file, with a message naming it if it is missing.
