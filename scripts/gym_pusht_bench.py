@@ -8,9 +8,12 @@ set through gym-pusht's reset_to_state) and reset every 300 steps; coverage is c
 (it is part of gym-pusht's step). The noise is numpy RandomState(0).randn(), the same stream as
 the Rust workload.
 
-    python3 -m venv /work/venv-gym && /work/venv-gym/bin/pip install gym-pusht
-    /work/venv-gym/bin/python scripts/gym_pusht_bench.py              # gym-pusht only
-    /work/venv-gym/bin/python scripts/gym_pusht_bench.py --compare    # + pusht-sim, ratios
+Run it with any Python that has gym-pusht, e.g. a virtual environment of your choice:
+
+    python3 -m venv .venv-gym && .venv-gym/bin/pip install gym-pusht
+    PYTHON=.venv-gym/bin/python                     # or python3
+    $PYTHON scripts/gym_pusht_bench.py              # gym-pusht only
+    $PYTHON scripts/gym_pusht_bench.py --compare    # + pusht-sim, ratios
 
 Not part of `cargo test`. Timings are single-process wall clock and process CPU time; run on an
 otherwise idle machine and repeat (--repeat) to take the median.

@@ -2,7 +2,7 @@
 """Write the small Push-T zarr fixture read by `crates/pusht-sim/tests/dataset_fixture.rs`.
 
 The file is written the way diffusion_policy's `ReplayBuffer.add_episode(..., compressors='disk')` writes
-`pusht_cchi_v7_replay.zarr` (see shared/reference/pusht-env.md section 8), re-implemented here from its
+`pusht_cchi_v7_replay.zarr` (see docs/reference/gym-pusht.md §10), re-implemented here from its
 documented behaviour so the script needs only `zarr<3`, numcodecs and numpy:
 
 * zarr v2 groups `data/` and `meta/`, arrays created with `zeros` (fill value 0) and grown one episode at
@@ -25,8 +25,9 @@ Episode lengths are 40, 37, 45 (122 steps): chunks of 40 steps, so chunk boundar
 boundaries and the last chunk is partial.
 
 Usage (from the repository root):
-    python3 -m venv /work/venv-zarr && /work/venv-zarr/bin/pip install "zarr<3" numcodecs numpy
-    /work/venv-zarr/bin/python scripts/make_zarr_fixture.py crates/pusht-sim/tests/fixtures/pusht_fixture.zarr
+    python3 -m venv .venv-zarr && .venv-zarr/bin/pip install "zarr<3" numcodecs numpy
+    PYTHON=.venv-zarr/bin/python    # or python3, or any environment with zarr<3
+    $PYTHON scripts/make_zarr_fixture.py crates/pusht-sim/tests/fixtures/pusht_fixture.zarr
 """
 
 import math

@@ -5,8 +5,11 @@ that starts inside the block, the concave corner between bar and stem, the exact
 order, and closed-loop random pushing. Each rollout records the initial state, the actions, and after
 every action the 5-number state, the raw block angle and pymunk's raw contact-point count.
 
-    python3 -m venv /work/venv-gym && /work/venv-gym/bin/pip install gym-pusht
-    /work/venv-gym/bin/python scripts/pusht_reference_rollouts.py
+Run it with any Python that has gym-pusht, e.g. a virtual environment of your choice:
+
+    python3 -m venv .venv-gym && .venv-gym/bin/pip install gym-pusht
+    PYTHON=.venv-gym/bin/python                     # or python3
+    $PYTHON scripts/pusht_reference_rollouts.py
 
 Made with gym-pusht 0.1.8, pymunk 6.11.1 (Chipmunk 7.0.3), numpy 2.4.6.
 """

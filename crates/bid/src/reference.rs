@@ -1,5 +1,5 @@
 //! `BidReference`: the official bid_lerobot BID sampler (Oct-2024 code, `multi.py::bidirectional_sampler`),
-//! as described in the workspace notes `bid-reference.md` §2–4.
+//! as described in `docs/reference/bid-official.md` §3–5.
 //!
 //! 1. **Coherence filter** (skipped when there is no prior: first decision, or AH = PH as in HEAD).
 //!    `L_B` with normalised weights `ρ^τ / Σ ρ^τ'` against the prior, for the N candidates **and** the N

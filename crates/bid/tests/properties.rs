@@ -263,7 +263,8 @@ proptest! {
             &mut l,
         ).unwrap();
 
-        // Oracle: bid-reference.md §2–4 with exact integers. L_B (CH = 1, weight 1) = |x_0 − prior|.
+        // Oracle: docs/reference/bid-official.md §3–5 with exact integers.
+        // L_B (CH = 1, weight 1) = |x_0 − prior|.
         let dist = |a: [i64; 2], b: [i64; 2]| (a[0] - b[0]).abs() + (a[1] - b[1]).abs();
         let mut oc: Vec<usize> = (0..n).collect();
         let mut ow: Vec<usize> = (0..n).collect();

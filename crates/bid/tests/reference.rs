@@ -1,6 +1,7 @@
-//! `BidReference` against hand computations from bid-reference.md §2–4 (the official bid_lerobot
-//! Oct-2024 `bidirectional_sampler`): first step (no filter, index pairing), AH = 1 and AH = 3 (filter
-//! of candidates and weak samples by normalised L_B, rank pairing), duplicate samples (ties).
+//! `BidReference` against hand computations from docs/reference/bid-official.md §3–5 (the official
+//! bid_lerobot Oct-2024 `bidirectional_sampler`): first step (no filter, index pairing), AH = 1 and
+//! AH = 3 (filter of candidates and weak samples by normalised L_B, rank pairing), duplicate samples
+//! (ties).
 //!
 //! All chunks lie on the x axis (y = 0), so per-step distances are |Δx| and every value below can be
 //! checked by hand; the comments give the arithmetic.

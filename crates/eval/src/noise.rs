@@ -37,8 +37,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum NoiseScheme {
-    /// The official bid_lerobot scheme (bid-reference.md §6): random-sign multiplier on the chunk's own
-    /// displacement, applied to the executed action and the stored prior.
+    /// The official bid_lerobot scheme (docs/reference/bid-official.md §8): random-sign multiplier on
+    /// the chunk's own displacement, applied to the executed action and the stored prior.
     Official {
         /// Steps a draw is held for at AH = 1 (5 in the official code).
         window: usize,
@@ -251,7 +251,8 @@ mod tests {
 
     #[test]
     fn open_loop_matches_closed_form() {
-        // bid-reference.md §6, AH > 1: a_0 = P0 + ηs(P1 − P0), a_k = P_k + ηs(P_k − P0) for k ≥ 1.
+        // docs/reference/bid-official.md §8, AH > 1:
+        // a_0 = P0 + ηs(P1 − P0), a_k = P_k + ηs(P_k − P0) for k ≥ 1.
         let level = 1.5;
         let mut noise = ActionNoise::new(NoiseParams::official(level), 5);
         let mut rng = ChaCha8Rng::seed_from_u64(7);

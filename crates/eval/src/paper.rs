@@ -1,7 +1,8 @@
 //! The paper's reported numbers (Tables 1 and 2), printed beside ours.
 //!
-//! Transcribed from `tv-bid.md` §5.1 (Table 1: success %, mean ± std over 3 seeds) and §5.3 (Table 2:
-//! average TVD, σ = tanh(TVD) and latent difference). The noise columns are η = 0, 1.0, 1.5.
+//! Transcribed from the paper's §5.1 (Table 1: success %, mean ± std over 3 seeds) and §5.3 (Table 2:
+//! average TVD, σ = tanh(TVD) and latent difference); both are reproduced in `docs/reference/paper.md`
+//! §5.1 and §5.3. The noise columns are η = 0, 1.0, 1.5.
 
 /// Noise levels of the paper's columns.
 pub const NOISE_LEVELS: [f64; 3] = [0.0, 1.0, 1.5];

@@ -1,6 +1,6 @@
 //! One evaluation episode: decisions every AH steps, a selector choosing among N samples, action noise.
 //!
-//! Protocol (paper §4, official bid_lerobot evaluation, bid-reference.md §1, §6–7):
+//! Protocol (paper §4, official bid_lerobot evaluation, docs/reference/bid-official.md §2, §8–9):
 //! * the environment starts from the diffusion_policy legacy reset with seed `env_seed_start + episode`
 //!   (100000 + i, the official evaluation seeds);
 //! * the observation window holds the last 5 keypoint observations, left-padded with the first;

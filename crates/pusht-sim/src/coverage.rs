@@ -3,8 +3,9 @@
 //! gym-pusht computes `goal.intersection(block).area / goal.area` with shapely on two
 //! `MultiPolygon`s of two rectangles each. The bar and the stem of one T share an edge but do not
 //! overlap, so the same number is the sum over the 2 × 2 rectangle pairs of the areas of their
-//! convex intersections (Sutherland–Hodgman clipping), divided by the T area 6300 (`pusht-env.md` §4;
-//! checked against shapely to ~1e-15 on the golden rollouts' 1,800 poses in `tests/golden.rs`).
+//! convex intersections (Sutherland–Hodgman clipping), divided by the T area 6300
+//! (`docs/reference/gym-pusht.md` §6; checked against shapely to ~1e-15 on the golden rollouts' 1,800
+//! poses in `tests/golden.rs`).
 //!
 //! ```
 //! use pusht_sim::{coverage, reward, Pose, GOAL_POSE};

@@ -34,7 +34,7 @@ pub const KP: f64 = 100.0;
 /// Velocity gain of the agent's PD controller (`k_v`).
 pub const KV: f64 = 20.0;
 
-/// How `reset_to_state` places the block (`pusht-env.md` §5).
+/// How `reset_to_state` places the block (`docs/reference/gym-pusht.md` §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ResetOrder {

@@ -52,7 +52,7 @@ pub const LOCAL_VERTICES: [[f64; 2]; 8] = [
 ];
 
 /// diffusion_policy's 9 block keypoints in local coordinates (`PymunkKeypointManager` farthest-point
-/// sampling of the rendered T with `seed=0`; values from `pusht-env.md` §7, reproduced there with
+/// sampling of the rendered T with `seed=0`; values from `docs/reference/gym-pusht.md` §9, reproduced with
 /// pygame 2.6.1 and by an independent regeneration to 6 decimals).
 pub const DP_KEYPOINTS_LOCAL: [[f64; 2]; 9] = [
     [9.269_786_713_8, 90.040_973_523_9],
@@ -137,7 +137,7 @@ mod tests {
 
     #[test]
     fn goal_vertices_match_reference() {
-        // pusht-env.md §4: goal T world vertices (pymunk, 3 decimals).
+        // docs/reference/gym-pusht.md §6: goal T world vertices (pymunk, 3 decimals).
         let want = [
             [213.574, 213.574],
             [298.426, 298.426],

@@ -3,7 +3,7 @@
 //! A kinematic disk (the agent, radius 15) pushes a T-shaped block (bar 120 × 30 plus stem 30 × 90,
 //! mass 1, inertia 3000, centre of gravity (0, 45): the reference's values) in a 512 × 512 pixel
 //! world with four thin walls; the task is to cover the goal T at `[256, 256, π/4]`. Every number
-//! comes from the reference implementations (`pusht-env.md` §1–7): 100 Hz physics, 10 substeps
+//! comes from the reference code (`docs/reference/gym-pusht.md` §2–9): 100 Hz physics, 10 substeps
 //! per 10 Hz action, the PD agent `v += (100·(target − p) − 20·v)·0.01`, a quasi-static block
 //! (pymunk `damping = 0` zeroes its velocity before every solve), friction and restitution 0,
 //! reward `clip(coverage / 0.95, 0, 1)`, success `coverage > 0.95`, 300-step episodes, and
@@ -34,7 +34,7 @@
 //!   warm starting, 10 sequential-impulse iterations, and the broad phase (`cpBBTree`) that
 //!   decides the order in which simultaneous contacts are solved. It reproduces gym-pusht to
 //!   rounding (table below) and is the faster engine.
-//! * **`Rapier`**: rapier2d 0.36 solves the contacts (the recipe of `rust-stack.md` §2(b):
+//! * **`Rapier`**: rapier2d 0.36 solves the contacts (the recipe of `docs/reference/rust-notes.md` §2:
 //!   velocity-based kinematic ball, dynamic T of two zero-density cuboids with explicit mass
 //!   properties, `can_sleep(false)`, friction 0, velocities zeroed before every step). Two choices
 //!   were measured on the golden rollouts: the *timing* ([`ContactTiming::Lagged`], Chipmunk's

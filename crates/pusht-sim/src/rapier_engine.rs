@@ -6,11 +6,11 @@
 //! displacement is read back. Everything else (the PD agent, which is kinematic, the quasi-static
 //! block's zero velocity, the order of integration) is done by the environment exactly as pymunk does.
 //!
-//! World recipe (`rust-stack.md` §2(b), `pusht-env.md` §11): four fixed capsule walls of radius 2,
-//! a velocity-based kinematic ball of radius 15 (rapier, like Chipmunk, does not collide kinematic
-//! with fixed bodies, so the agent passes through walls), a dynamic T of two cuboids with zero
-//! density and explicit mass properties (mass 1, CoG (0, 45), inertia 3000), friction and
-//! restitution 0 on every collider, sleeping disabled (sleep state would make results depend on
+//! World recipe (`docs/reference/rust-notes.md` §2, `docs/reference/gym-pusht.md` §12): four fixed
+//! capsule walls of radius 2, a velocity-based kinematic ball of radius 15 (rapier, like Chipmunk, does
+//! not collide kinematic with fixed bodies, so the agent passes through walls), a dynamic T of two
+//! cuboids with zero density and explicit mass properties (mass 1, CoG (0, 45), inertia 3000), friction
+//! and restitution 0 on every collider, sleeping disabled (sleep state would make results depend on
 //! history), no gravity, `dt = 0.01`.
 
 use crate::env::DT;

@@ -2,7 +2,7 @@
 //! training step, for the `official` and `cpu` presets with random weights.
 //!
 //! `cargo bench -p vqbet` (set `VQBET_BENCH_TRAIN=0` to skip the slow training-step group).
-//! Reference (vqbet-reference.md §5, PyTorch 2.15 on the same 2-core machine, official architecture):
+//! Reference (docs/reference/vqbet.md §6, PyTorch 2.15 on the same 2-core machine, official architecture):
 //! N = 16 "shared" decision 2.2 ms (1 thread) / 1.9 ms (2 threads); training step at batch 512:
 //! 406 ms (2 threads).
 

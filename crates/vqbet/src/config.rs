@@ -2,10 +2,10 @@
 //!
 //! Two presets ship as TOML files in `configs/` and as constructors here (a test keeps them equal):
 //!
-//! * [`Params::official`]: the official VQ-BeT state-based Push-T sizes (vqbet-reference.md §0-1):
+//! * [`Params::official`]: the official VQ-BeT state-based Push-T sizes (docs/reference/vqbet.md §0–1):
 //!   GPT 6 layers / 6 heads / 120, heads 256->1024->1024, RVQ 2 x 16 x 512, AdamW 5.5e-5, batch 512.
 //! * [`Params::cpu`]: the recipe that reached 90 % on a 2-core CPU in the feasibility study
-//!   (vqbet-feasibility.md): GPT 4 / 4 / 128, heads 256->256->256, AdamW 3e-4 with warm-up and cosine,
+//!   (docs/reference/vqbet.md §5): GPT 4 / 4 / 128, heads 256->256->256, AdamW 3e-4 with warm-up and cosine,
 //!   batch 256.
 //!
 //! Unknown or missing TOML keys are errors that name the key; [`Params::check`] rejects out-of-range or
@@ -64,7 +64,7 @@ pub struct DataParams {
     pub act_scale: f64,
 }
 
-/// Residual VQ-VAE (§1.3).
+/// Residual VQ-VAE (docs/reference/vqbet.md §1.3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VqVaeParams {
@@ -111,7 +111,7 @@ pub struct Phase1Params {
     pub checkpoint_every: usize,
 }
 
-/// GPT (nanoGPT, §1.4).
+/// GPT (nanoGPT, docs/reference/vqbet.md §1.4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GptParams {
@@ -129,7 +129,7 @@ pub struct GptParams {
     pub dropout: f64,
 }
 
-/// Code and offset heads (§1.5).
+/// Code and offset heads (docs/reference/vqbet.md §1.5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeadParams {
@@ -141,8 +141,8 @@ pub struct HeadParams {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OffsetCodes {
-    /// At codes sampled from the predicted distribution, as the official code (§1.5): the offsets learn
-    /// to correct whatever code the policy will actually draw at rollout.
+    /// At codes sampled from the predicted distribution, as the official code (docs/reference/vqbet.md
+    /// §1.5): the offsets learn to correct whatever code the policy will actually draw at rollout.
     Sampled,
     /// At the ground-truth codes of the target chunk (teacher forcing).
     GroundTruth,
@@ -216,7 +216,7 @@ pub struct Phase2Params {
 }
 
 impl Params {
-    /// The official VQ-BeT Push-T (state) configuration (vqbet-reference.md §1).
+    /// The official VQ-BeT Push-T (state) configuration (docs/reference/vqbet.md §1).
     ///
     /// Deviations, all documented in the crate README: one AdamW with the nanoGPT decay split instead
     /// of the two optimisers (whose bin-head group inherits wd 0.01), no freezing of GPT and bin head in
@@ -291,7 +291,7 @@ impl Params {
         }
     }
 
-    /// The smaller CPU recipe of the feasibility study (vqbet-feasibility.md, "small" model).
+    /// The smaller CPU recipe of the feasibility study (docs/reference/vqbet.md §5, "small" model).
     pub fn cpu() -> Params {
         let mut p = Params::official();
         p.phase1.steps = 3000;

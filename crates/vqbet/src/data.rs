@@ -3,11 +3,11 @@
 //! * [`Demonstrations`]: concatenated episodes (20-d keypoint observations and 2-d actions in pixels,
 //!   `episode_ends` as in a diffusion_policy zarr `meta/episode_ends`).
 //! * [`ObsStats`]: per-dimension min/max over all observations, mapping to `[-1, 1]` (without the
-//!   official code's zero-padding quirk, which forces min = 0, §1.1).
+//!   official code's zero-padding quirk, which forces min = 0, docs/reference/vqbet.md §1.1).
 //! * [`Prepared`]: one window per step `t` of every episode: tokens are observations `t-W+1..t`
 //!   left-padded by repeating the first frame, and token `i` predicts the chunk of `chunk_len` actions
 //!   starting at its own step, padded past the episode end by repeating the last action
-//!   (vqbet-feasibility.md). Episodes are split into train/validation by a seeded shuffle.
+//!   (docs/reference/vqbet.md §5). Episodes are split into train/validation by a seeded shuffle.
 //! * [`EpochSampler`]: batches are consecutive slices of per-epoch permutations, derived from
 //!   `(seed, epoch)`, so the batch of any step can be recomputed on resume.
 

@@ -1,4 +1,5 @@
-//! The GPT of VQ-BeT: a pre-LayerNorm causal transformer over observation tokens (nanoGPT, §1.4).
+//! The GPT of VQ-BeT: a pre-LayerNorm causal transformer over observation tokens (nanoGPT,
+//! docs/reference/vqbet.md §1.4).
 //!
 //! `h = wte(obs) + wpe[t]`, then per block `h += attn(ln_1(h))`, `h += mlp(ln_2(h))` with a tanh-GELU
 //! MLP `n_embd -> 4 n_embd -> n_embd`, then `out = lm_head(ln_f(h))` (no bias). Dropout (embedding,

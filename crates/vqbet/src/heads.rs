@@ -1,4 +1,4 @@
-//! Code and offset heads of VQ-BeT (§1.5, `sequentially_select = false`).
+//! Code and offset heads of VQ-BeT (docs/reference/vqbet.md §1.5, `sequentially_select = false`).
 //!
 //! Two ReLU MLPs read the GPT output of every token: the bin head gives `layers x codes` logits (one
 //! categorical distribution per residual layer), the offset head gives `layers x codes x chunk_dim`

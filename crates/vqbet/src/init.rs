@@ -1,4 +1,4 @@
-//! Weight initialisers matching the reference implementation (vqbet-reference.md §1.3-1.5).
+//! Weight initialisers matching the reference implementation (docs/reference/vqbet.md §1.3–1.5).
 //!
 //! * GPT (nanoGPT): `N(0, 0.02)` for linear and embedding weights, zero biases, LayerNorm `(1, 0)`,
 //!   residual projections `N(0, 0.02 / sqrt(2 n_layer))`.

@@ -1,5 +1,5 @@
-//! Phase-2 loss of VQ-BeT (§1.5): focal loss on the code logits of every residual layer plus an L1 loss
-//! on the reconstructed action chunk.
+//! Phase-2 loss of VQ-BeT (docs/reference/vqbet.md §1.5): focal loss on the code logits of every
+//! residual layer plus an L1 loss on the reconstructed action chunk.
 //!
 //! For each token row, `loss = w_p focal(logits_0, code_0) + w_s sum_{g>0} focal(logits_g, code_g) +
 //! w_o mean_k |decode(c) + sum_g offset[g, c_g] - chunk|`, averaged over rows (focal) and over

@@ -2,10 +2,10 @@
 //!
 //! Per call: one GPT forward over every window, the heads on the last token only, then for each window
 //! and each of the `N` samples an independent code per residual layer drawn from
-//! `softmax(logits_g / T)` (as the official rollout, §1.7), and
+//! `softmax(logits_g / T)` (as the official rollout, docs/reference/vqbet.md §1.7), and
 //! `chunk = decode(sum_g e_g[c_g]) * act_scale + sum_g offset_g[c_g]`. The decoder is frozen, so
 //! `decode(...)` is a precomputed table over the `C^G` code tuples: a sample costs a few additions.
-//! Each sample's latent `sum_g e_g[c_g]` is returned for the paper's latent-difference statistic (§5.2).
+//! Each sample's latent `sum_g e_g[c_g]` is returned for the paper's latent-difference statistic (§5.3).
 //!
 //! All buffers belong to the [`Policy`] (workspace) and the caller's [`Samples`]; after the first call
 //! with a given batch size and `N`, sampling does not allocate. Results are a deterministic function of

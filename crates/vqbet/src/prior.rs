@@ -1,8 +1,8 @@
 //! Phase-2 forward/backward of GPT + heads on one shard of observation windows.
 //!
-//! GPT over all tokens, both heads on every token (all tokens are supervised, §1.2), then the loss of
-//! [`loss::bet_loss`](crate::loss::bet_loss), then backward through heads and GPT. The caller owns a
-//! [`PriorCache`] sized for the shard, so the training loop does not allocate.
+//! GPT over all tokens, both heads on every token (all tokens are supervised, docs/reference/vqbet.md
+//! §1.2), then the loss of [`loss::bet_loss`](crate::loss::bet_loss), then backward through heads and
+//! GPT. The caller owns a [`PriorCache`] sized for the shard, so the training loop does not allocate.
 
 use crate::config::ValidConfig;
 use crate::float::Float;

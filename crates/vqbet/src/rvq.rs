@@ -1,4 +1,5 @@
-//! Residual vector quantiser with EMA codebooks (lucidrains `ResidualVQ` defaults used by VQ-BeT, §1.3).
+//! Residual vector quantiser with EMA codebooks (lucidrains `ResidualVQ` defaults used by VQ-BeT,
+//! docs/reference/vqbet.md §1.3).
 //!
 //! Layer `g` quantises the residual `r_g = z - sum_{h<g} q_h` to its nearest code (Euclidean), `q_g =
 //! e_g[c_g]`; the quantised latent is `sum_g q_g`. Codebooks are buffers, not parameters: after every
@@ -10,7 +11,7 @@
 //! with decay `d = 0.8`, no dead-code replacement and no k-means init (codebooks start `U(-b, b)`,
 //! `b = sqrt(6 / (C D))`, `m = e`, `N = 0`). Every EMA buffer is flushed to zero below
 //! [`Float::TINY`]: unused codes decay geometrically and would otherwise fill the buffers with subnormal
-//! floats, which made the PyTorch run of this recipe 15x slower (vqbet-feasibility.md).
+//! floats, which made the PyTorch run of this recipe 15x slower (docs/reference/vqbet.md §5).
 
 use crate::float::Float;
 use crate::init::fill_uniform;

@@ -1,10 +1,10 @@
 //! Row-major matrix products on flat slices, through faer with `Par::Seq`.
 //!
 //! Activations are stored row-major `[rows x features]` in plain `Vec`s and handed to faer as views
-//! (rust-stack.md §2a: row-major views are 1.5-10x faster than column-major `Mat` for the few-row
-//! products of batch-1 inference). Parallelism lives one level up (one batch shard per thread), so every
-//! product here is sequential: the same shapes always take the same code path, which keeps training
-//! bit-identical for any thread count.
+//! (docs/reference/rust-notes.md §1: row-major views are 1.5-10x faster than column-major `Mat` for the
+//! few-row products of batch-1 inference). Parallelism lives one level up (one batch shard per thread),
+//! so every product here is sequential: the same shapes always take the same code path, which keeps
+//! training bit-identical for any thread count.
 //!
 //! ```
 //! use vqbet::tensor::{matmul, Accum};

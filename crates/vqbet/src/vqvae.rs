@@ -1,4 +1,4 @@
-//! Residual VQ-VAE over action chunks (phase 1 of VQ-BeT, §1.3).
+//! Residual VQ-VAE over action chunks (phase 1 of VQ-BeT, docs/reference/vqbet.md §1.3).
 //!
 //! `x = chunk / act_scale` (flattened `chunk_len x 2`), `z = enc(x)`, `(c, q) = RVQ(z)`,
 //! `x' = dec(sum_g q_g)`. Loss: `w_r mean|x' - x| + w_c sum_g mean (r_g - q_g)^2`, where `r_g` is the

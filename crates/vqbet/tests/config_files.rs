@@ -70,7 +70,7 @@ fn parse_errors_name_the_field() {
 #[test]
 fn official_architecture_has_the_reference_parameter_counts() {
     // Counts obtained by instantiating the official repository's own GPT / MLP / EncoderMLP classes
-    // (vqbet-reference.md §5): GPT 1,083,240; bin head 1,345,568; offset head 1,640,768;
+    // (docs/reference/vqbet.md §1.8): GPT 1,083,240; bin head 1,345,568; offset head 1,640,768;
     // VQ encoder 83,968; decoder 83,466.
     let cfg = Params::official().check().unwrap();
     let prior = PriorArch::new(&cfg);
@@ -81,7 +81,8 @@ fn official_architecture_has_the_reference_parameter_counts() {
     let vq = VqVaeArch::new(&cfg);
     assert_eq!(vq.layout.count_prefix("vqvae.encoder."), 83_968);
     assert_eq!(vq.layout.count_prefix("vqvae.decoder."), 83_466);
-    // The CPU preset is the ~1.19 M-parameter model of the feasibility study. By hand: GPT
+    // The CPU preset is the ~1.19 M-parameter model of the feasibility study (docs/reference/vqbet.md
+    // §5). By hand: GPT
     // wte 20*128+128, wpe 5*128, 4 x (2 LN 512 + c_attn 128*384+384 + c_proj 128*128+128
     // + c_fc 128*512+512 + proj 512*128+128), ln_f 256, lm_head 128*256 = 829,440;
     // bin head 2*(256*256+256) + 256*32+32 = 139,808; offset head 2*(256*256+256) + 256*320+320 = 213,824.

@@ -6,8 +6,8 @@
 //! segments (211, 211, 211), each block rectangle filled (143, 163, 184) and outlined by 2-px fat
 //! segments (119, 136, 153), the agent as a royal-blue disk of radius 15 (65, 105, 225) with an
 //! inner disk of radius 11 (78, 126, 255), and, when rendering with an action, a red cross at the
-//! target (`pusht-env.md` §6). Observation images are that canvas resized to 96 × 96 with OpenCV's
-//! bilinear `cv2.resize`.
+//! target (`docs/reference/gym-pusht.md` §8). Observation images are that canvas resized to 96 × 96
+//! with OpenCV's bilinear `cv2.resize`.
 //!
 //! [`render`] rasterises at any size directly (one sample at each pixel centre, colours exactly
 //! from the palette: crisp frames for viewing and GIFs); [`render_observation`] mimics the

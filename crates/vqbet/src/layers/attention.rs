@@ -1,4 +1,4 @@
-//! Multi-head causal self-attention (nanoGPT `CausalSelfAttention`, §1.4).
+//! Multi-head causal self-attention (nanoGPT `CausalSelfAttention`, docs/reference/vqbet.md §1.4).
 //!
 //! `qkv = x W_attn + b_attn` is split into `n_head` heads of width `hd = dim / n_head`; for each sequence
 //! and head, `P = softmax(mask(Q K^T / sqrt(hd)))` with the causal mask (token `i` attends to `j <= i`),

@@ -1,6 +1,7 @@
 //! Inverted dropout: at training time each element is zeroed with probability `p` and the survivors are
 //! scaled by `1 / (1 - p)`; the mask is kept for backward. With `p = 0` (both presets, as the official
-//! training loop, which leaves the model in `eval()` mode, §1.6) callers skip it entirely.
+//! training loop, which leaves the model in `eval()` mode, docs/reference/vqbet.md §1.6) callers skip
+//! it entirely.
 
 use crate::float::Float;
 use rand::RngExt;

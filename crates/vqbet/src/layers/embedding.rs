@@ -1,7 +1,7 @@
 //! Learned positional embedding (GPT `wpe`): token `t` of every sequence gets row `t` added.
 //!
 //! The observation tokens themselves are continuous and enter through a [`Linear`](super::Linear)
-//! (`wte`, §1.4), so this is the only lookup table of the model.
+//! (`wte`, docs/reference/vqbet.md §1.4), so this is the only lookup table of the model.
 
 use crate::float::Float;
 use crate::params::ParamLayout;

@@ -1,4 +1,5 @@
-//! GELU, tanh approximation (nanoGPT's `new_gelu`, used by the official VQ-BeT GPT, §1.4):
+//! GELU, tanh approximation (nanoGPT's `new_gelu`, used by the official VQ-BeT GPT,
+//! docs/reference/vqbet.md §1.4):
 //! `y = 0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))`.
 //!
 //! Backward recomputes `tanh` from the saved input instead of storing it:
