@@ -12,6 +12,7 @@ use pusht_sim::EnvParams;
 
 use crate::io::print_json;
 use crate::progress::bar;
+use crate::sampling_args::SamplingArgs;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
@@ -29,7 +30,8 @@ pub struct EvalArgs {
     /// Weak policy checkpoint for forward contrast (default: weak.safetensors beside --checkpoint).
     #[arg(long)]
     weak: Option<PathBuf>,
-    /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference.
+    /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference. The default
+    /// scores the checkpoint itself (vanilla); `policy serve` defaults to tv-bid.
     #[arg(long, default_value = "random")]
     selector: String,
     /// Action horizon: 1 = closed loop, 3 = open loop (1..=chunk length).
@@ -50,21 +52,8 @@ pub struct EvalArgs {
     /// Use the AR(1) Gaussian noise scheme instead of the official one.
     #[arg(long)]
     gaussian_noise: bool,
-    /// Samples per decision N (strong; the weak policy draws as many).
-    #[arg(long, default_value_t = 20)]
-    samples: usize,
-    /// Sampling temperature.
-    #[arg(long, default_value_t = 1.0)]
-    temperature: f32,
-    /// TV-BID / SW-BID sharpness s.
-    #[arg(long, default_value_t = 1.0)]
-    s: f64,
-    /// Histogram bins per axis b.
-    #[arg(long, default_value_t = 12)]
-    bins: usize,
-    /// Sliding-window length CQ (sw-bid).
-    #[arg(long, default_value_t = 4)]
-    window: usize,
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -91,28 +80,12 @@ pub fn load_policies(
     Ok((strong, weak))
 }
 
-/// The selector named `name` with the swept hyper-parameters `s`, `bins`, `window`.
-pub fn selector_spec(name: &str, s: f64, bins: usize, window: usize) -> Result<SelectorSpec> {
-    Ok(match name {
-        "random" => SelectorSpec::Random,
-        "coherence" => SelectorSpec::Coherence,
-        "contrast" => SelectorSpec::Contrast,
-        "bid" => SelectorSpec::Bid,
-        "bid-reference" => SelectorSpec::BidReference,
-        "tv-bid" => SelectorSpec::TvBid { s, bins },
-        "sw-bid" => SelectorSpec::SwBid { s, bins, window },
-        other => bail!(
-            "--selector {other:?} is not one of random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference"
-        ),
-    })
-}
-
 /// Runs `eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be >= 1");
     }
-    let selector = selector_spec(&a.selector, a.s, a.bins, a.window)?;
+    let selector = a.sampling.selector(&a.selector)?;
     let config = RunConfig {
         ah: a.ah,
         noise: a.noise,
@@ -125,9 +98,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
     };
     let rollout = RolloutParams {
         ah: a.ah,
-        n_samples: a.samples,
-        n_weak: a.samples,
-        temperature: a.temperature,
+        n_samples: a.sampling.samples,
+        n_weak: a.sampling.samples,
+        temperature: a.sampling.temperature,
         noise,
         env_seed_start: a.seed_start,
         ..RolloutParams::default()
@@ -177,8 +150,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
         "selector": selector.label(),
         "ah": a.ah,
         "noise": a.noise,
-        "samples": a.samples,
-        "temperature": a.temperature,
+        "samples": a.sampling.samples,
+        "temperature": a.sampling.temperature,
         "seed_start": a.seed_start,
         "seed": a.seed,
         "wall_s": start.elapsed().as_secs_f64(),

@@ -15,6 +15,7 @@ mod io;
 mod policy_cmd;
 mod progress;
 mod reproduce_cmd;
+mod sampling_args;
 mod sim_cmd;
 mod tidy_cmd;
 mod train_cmd;

@@ -7,6 +7,8 @@ use std::path::PathBuf;
 use eval::grid::RunConfig;
 use eval::serve::{ServeParams, Server};
 
+use crate::sampling_args::SamplingArgs;
+
 /// `policy` subcommands.
 #[derive(clap::Subcommand)]
 pub enum PolicyCmd {
@@ -31,27 +33,15 @@ pub struct ServeArgs {
     /// Weak policy checkpoint (default: weak.safetensors beside --checkpoint; needed by BID selectors).
     #[arg(long)]
     weak: Option<PathBuf>,
-    /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference.
+    /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference. The default is the
+    /// paper's method; `eval` defaults to random (vanilla) to score a checkpoint itself.
     #[arg(long, default_value = "tv-bid")]
     selector: String,
     /// Action horizon the caller executes per decision (sets the prior shift).
     #[arg(long, default_value_t = 1)]
     ah: usize,
-    /// Samples per decision.
-    #[arg(long, default_value_t = 20)]
-    samples: usize,
-    /// Sampling temperature.
-    #[arg(long, default_value_t = 0.5)]
-    temperature: f32,
-    /// TV-BID / SW-BID sharpness s.
-    #[arg(long, default_value_t = 1.0)]
-    s: f64,
-    /// Histogram bins per axis b.
-    #[arg(long, default_value_t = 12)]
-    bins: usize,
-    /// Sliding window CQ.
-    #[arg(long, default_value_t = 4)]
-    window: usize,
+    #[command(flatten)]
+    sampling: SamplingArgs,
     /// Seed of the sessions' random streams.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -60,7 +50,7 @@ pub struct ServeArgs {
 /// Runs a `policy` subcommand.
 pub fn run(c: PolicyCmd) -> Result<()> {
     let PolicyCmd::Serve(a) = c;
-    let selector = crate::eval_cmd::selector_spec(&a.selector, a.s, a.bins, a.window)?;
+    let selector = a.sampling.selector(&a.selector)?;
     let (strong, weak) =
         crate::eval_cmd::load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
     let params = ServeParams {
@@ -70,8 +60,8 @@ pub fn run(c: PolicyCmd) -> Result<()> {
             selector,
         },
         selector: bid::Params::default(),
-        n_samples: a.samples,
-        temperature: a.temperature,
+        n_samples: a.sampling.samples,
+        temperature: a.sampling.temperature,
         seed: a.seed,
     };
     let mut server = Server::new(params, strong, weak)?;

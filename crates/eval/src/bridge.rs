@@ -7,7 +7,7 @@
 use pusht_sim::dataset::PushTDataset;
 use pusht_sim::{Pose, keypoints};
 
-use crate::error::{EvalError, Result};
+use crate::error::Result;
 
 /// The dataset's observations, actions and episode boundaries as [`vqbet::Demonstrations`].
 pub fn demonstrations(ds: &PushTDataset) -> Result<vqbet::Demonstrations> {
@@ -42,8 +42,6 @@ pub fn demonstrations(ds: &PushTDataset) -> Result<vqbet::Demonstrations> {
         actions: ds.action.clone(),
         episode_ends: ds.episode_ends.clone(),
     };
-    demos
-        .validate()
-        .map_err(|e| EvalError::Config(format!("dataset is not usable for training: {e}")))?;
+    demos.validate()?;
     Ok(demos)
 }

@@ -8,6 +8,32 @@ pub enum EvalError {
     /// A configuration field is invalid; the message names it.
     #[error("invalid evaluation config: {0}")]
     Config(String),
+    /// A selector, its parameters or its candidate chunks were rejected (the `bid` crate).
+    #[error("selector: {0}")]
+    Selector(#[from] bid::Error),
+    /// Candidate chunks or TVD settings were rejected (the `tvd` crate).
+    #[error("TVD: {0}")]
+    Tvd(#[from] tvd::Error),
+    /// The simulator rejected its parameters or failed during a rollout (the `pusht-sim` crate).
+    #[error("simulator: {0}")]
+    Sim(#[from] pusht_sim::SimError),
+    /// A demonstrations dataset could not be read or used.
+    #[error("dataset: {0}")]
+    Dataset(#[from] pusht_sim::dataset::DatasetError),
+    /// The policy failed while sampling, or its inputs were rejected (the `vqbet` crate).
+    #[error("policy: {0}")]
+    Policy(#[from] vqbet::Error),
+    /// A checkpoint could not be loaded or does not fit the evaluation.
+    #[error("checkpoint {path}: {source}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The cause.
+        source: vqbet::Error,
+    },
+    /// A configuration file is not valid TOML for its schema.
+    #[error("config TOML: {0}")]
+    Toml(#[from] toml::de::Error),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {

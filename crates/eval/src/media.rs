@@ -2,7 +2,7 @@
 
 use pusht_sim::render::{Scene, encode_gif};
 
-use crate::error::{EvalError, Result};
+use crate::error::Result;
 use crate::rollout::Recording;
 
 /// Encodes a recorded episode as an animated GIF of `size`² pixels at 10 frames per second (the
@@ -19,5 +19,5 @@ pub fn episode_gif(rec: &Recording, size: u32) -> Result<Vec<u8>> {
             )
         })
         .collect();
-    encode_gif(&scenes, size, 10).map_err(|e| EvalError::Config(format!("encoding GIF: {e}")))
+    Ok(encode_gif(&scenes, size, 10)?)
 }

@@ -192,7 +192,7 @@ impl ReproduceConfig {
 
     /// Parses a TOML configuration (unknown keys are errors that name them).
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let c: Self = toml::from_str(text).map_err(|e| EvalError::Config(e.to_string()))?;
+        let c: Self = toml::from_str(text)?;
         c.check()?;
         Ok(c)
     }

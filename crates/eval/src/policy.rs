@@ -96,8 +96,10 @@ impl VqBetPolicy {
 
     /// Loads a safetensors checkpoint.
     pub fn load(path: &std::path::Path) -> Result<Self> {
-        let p = vqbet::Policy::load(path)
-            .map_err(|e| EvalError::Config(format!("loading {}: {e}", path.display())))?;
+        let p = vqbet::Policy::load(path).map_err(|source| EvalError::Checkpoint {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::new(p)
     }
 }
@@ -119,15 +121,13 @@ impl ChunkPolicy for VqBetPolicy {
         rng: &mut ChaCha8Rng,
         out: &mut PolicySamples,
     ) -> Result<()> {
-        self.policy
-            .sample(
-                std::slice::from_ref(window),
-                n,
-                temperature,
-                rng,
-                &mut self.samples,
-            )
-            .map_err(|e| EvalError::Config(format!("sampling: {e}")))?;
+        self.policy.sample(
+            std::slice::from_ref(window),
+            n,
+            temperature,
+            rng,
+            &mut self.samples,
+        )?;
         out.n = n;
         out.chunk_len = self.samples.chunk_len;
         out.latent_dim = self.samples.latent_dim;

@@ -197,14 +197,10 @@ pub fn run_episode<P: ChunkPolicy>(
                 s.weak.n = 0;
                 s.weak.chunks.clear();
             }
-            let cands = Chunks::new(&s.strong.chunks, s.strong.n, ph)
-                .map_err(|e| EvalError::Config(e.to_string()))?;
-            let weak_chunks = Chunks::new(&s.weak.chunks, s.weak.n, ph)
-                .map_err(|e| EvalError::Config(e.to_string()))?;
+            let cands = Chunks::new(&s.strong.chunks, s.strong.n, ph)?;
+            let weak_chunks = Chunks::new(&s.weak.chunks, s.weak.n, ph)?;
             let prior = (have_prior && !s.prior.is_empty()).then_some(&s.prior[..]);
-            let d = selector
-                .decide(&Input::new(cands, weak_chunks, prior), &mut s.losses)
-                .map_err(|e| EvalError::Config(format!("selector: {e}")))?;
+            let d = selector.decide(&Input::new(cands, weak_chunks, prior), &mut s.losses)?;
             let chosen = s.strong.chunk(d.chosen);
             noise.perturb(chosen, params.ah, &mut rng_noise, &mut s.plan);
             s.prior.clear();
@@ -243,9 +239,7 @@ pub fn run_episode<P: ChunkPolicy>(
         }
         let a = s.plan[steps % params.ah];
         let action = [f64::from(a[0]), f64::from(a[1])];
-        let r = env
-            .step(action)
-            .map_err(|e| EvalError::Config(format!("env step: {e}")))?;
+        let r = env.step(action)?;
         steps += 1;
         window.copy_within(1.., 0);
         window[OBS_WINDOW - 1] = r.obs.keypoint_obs();

@@ -234,10 +234,8 @@ impl<P: ChunkPolicy> Server<P> {
             s.w.n = 0;
             s.w.chunks.clear();
         }
-        let cands =
-            Chunks::new(&s.s.chunks, s.s.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
-        let weak =
-            Chunks::new(&s.w.chunks, s.w.n, ph).map_err(|e| EvalError::Config(e.to_string()))?;
+        let cands = Chunks::new(&s.s.chunks, s.s.n, ph)?;
+        let weak = Chunks::new(&s.w.chunks, s.w.n, ph)?;
         let prior = req
             .prior
             .as_deref()
@@ -245,8 +243,7 @@ impl<P: ChunkPolicy> Server<P> {
             .filter(|p| !p.is_empty());
         let d = s
             .selector
-            .decide(&Input::new(cands, weak, prior), &mut s.losses)
-            .map_err(|e| EvalError::Config(e.to_string()))?;
+            .decide(&Input::new(cands, weak, prior), &mut s.losses)?;
         let chunk = s.s.chunk(d.chosen).to_vec();
         s.prior = Some(chunk[p.config.ah..].to_vec());
         Ok(Response::Selected {

@@ -83,7 +83,7 @@ pub fn run_episodes<P: ChunkPolicy + Sync>(
     rollout.check(strong.chunk_len())?;
     // Fail on bad settings before spawning work.
     build_selector(config, selector)?;
-    PushTEnv::new(env_params.clone()).map_err(|e| EvalError::Config(e.to_string()))?;
+    PushTEnv::new(env_params.clone())?;
     let needs_weak = config.selector.needs_weak();
     let results: Vec<Result<EpisodeResult>> = episodes
         .into_par_iter()

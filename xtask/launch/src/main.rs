@@ -53,7 +53,9 @@ fn run() -> Result<ExitCode, String> {
         .wait()
         .map_err(|e| format!("waiting for cargo: {e}"))?;
     if !status.success() {
-        return Ok(ExitCode::from(status.code().unwrap_or(1).clamp(1, 255) as u8));
+        return Ok(ExitCode::from(
+            status.code().unwrap_or(1).clamp(1, 255) as u8
+        ));
     }
     let me = std::env::current_exe().map_err(|e| format!("locating the launcher: {e}"))?;
     let cli = me.with_file_name(format!("xtask{}", std::env::consts::EXE_SUFFIX));
@@ -76,5 +78,7 @@ fn exec(mut cmd: Command, cli: &std::path::Path) -> Result<ExitCode, String> {
     let status = cmd
         .status()
         .map_err(|e| format!("cannot run {}: {e}", cli.display()))?;
-    Ok(ExitCode::from(status.code().unwrap_or(1).clamp(0, 255) as u8))
+    Ok(ExitCode::from(
+        status.code().unwrap_or(1).clamp(0, 255) as u8
+    ))
 }
