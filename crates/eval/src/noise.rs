@@ -52,6 +52,23 @@ pub enum NoiseScheme {
     },
 }
 
+/// Prose for reports and logs, e.g. "the official bid_lerobot scheme (…)".
+impl std::fmt::Display for NoiseScheme {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Official { window } => write!(
+                f,
+                "the official bid_lerobot scheme (the chosen chunk's own displacement times η·s, with a random \
+                 sign and |s| in [0.5, 1.5) per axis; each draw held for {window} steps at AH = 1)"
+            ),
+            Self::Ar1 { rho, scale_px } => write!(
+                f,
+                "temporally correlated Gaussian noise (AR(1), ρ = {rho}, {scale_px} px standard deviation at η = 1)"
+            ),
+        }
+    }
+}
+
 /// Noise level η and scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NoiseParams {
@@ -227,6 +244,24 @@ pub fn draw_multiplier<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn schemes_read_as_prose() {
+        let official = NoiseParams::official(1.0).scheme.to_string();
+        assert!(
+            official.starts_with("the official bid_lerobot scheme"),
+            "{official}"
+        );
+        assert!(official.contains("held for 5 steps"), "{official}");
+        let ar1 = NoiseParams::ar1(1.0).scheme.to_string();
+        assert!(ar1.contains("AR(1)"), "{ar1}");
+        for s in [official, ar1] {
+            assert!(
+                !s.contains('{') && !s.contains("window:"),
+                "Debug-like output: {s}"
+            );
+        }
+    }
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

@@ -154,6 +154,11 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The text of inline Markdown without its marks (for `<title>`, which cannot hold tags).
+fn plain(s: &str) -> String {
+    escape(&s.replace("**", "").replace('`', ""))
+}
+
 /// Inline Markdown emphasis (`**x**`, `*x*`, `` `x` ``) to HTML, after escaping.
 fn inline(s: &str) -> String {
     let mut out = String::new();
@@ -247,8 +252,8 @@ pub fn base64(bytes: &[u8]) -> String {
 fn html(input: &ReportInput) -> Result<String> {
     let mut s = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{}</title>\n<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}}table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px 8px;font-size:0.9em}}th{{background:#eee}}figure{{display:inline-block;margin:1em}}pre{{background:#f6f6f6;padding:1em;overflow:auto}}</style></head><body>\n<h1>{}</h1>\n",
-        escape(&input.title),
-        escape(&input.title)
+        plain(&input.title),
+        inline(&input.title)
     );
     for p in &input.preamble {
         s.push_str(&md_to_html(p));
@@ -397,5 +402,29 @@ mod tests {
                 .starts_with("# T")
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn html_title_is_plain_text_and_heading_is_formatted() {
+        let dir = std::env::temp_dir().join(format!("eval-report-title-{}", std::process::id()));
+        let input = ReportInput {
+            title: "TV-BID reproduction — preset `quick`".into(),
+            preamble: vec![],
+            table1_md: String::new(),
+            table2_md: String::new(),
+            claims: vec![],
+            figures: vec![],
+            gifs: vec![],
+            summaries: vec![],
+            sections: vec![],
+            config_text: String::new(),
+            version: "v0".into(),
+        };
+        let files = write(&input, &dir).unwrap();
+        let html = std::fs::read_to_string(&files.html).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(html.contains("<title>TV-BID reproduction — preset quick</title>"));
+        assert!(html.contains("<h1>TV-BID reproduction — preset <code>quick</code></h1>"));
+        assert!(!html.contains('`'), "raw Markdown marks in the HTML");
     }
 }
