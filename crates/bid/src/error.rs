@@ -113,6 +113,24 @@ pub enum Error {
         /// Weak samples M.
         weak: usize,
     },
+    /// `m` (temporal-ensemble weight rate) negative or not finite.
+    #[error(
+        "m (temporal-ensemble weight rate, w_i = exp(-m·i)) must be a finite number >= 0, got {0}"
+    )]
+    InvalidEnsembleRate(f64),
+    /// `beta` (EMA weight of the prior) outside `[0, 1]`.
+    #[error("beta (EMA weight of the prior) must be in [0, 1], got {0}")]
+    InvalidEmaBeta(f64),
+    /// A chunk whose length differs from the PH the smoother was built for.
+    #[error("{field}: has {got} steps, expected PH = {expected}")]
+    ChunkLength {
+        /// Field, e.g. `chunk`.
+        field: String,
+        /// The PH given at construction.
+        expected: usize,
+        /// Steps given.
+        got: usize,
+    },
     /// A loss came out NaN (coordinates so large that distances overflow).
     #[error(
         "candidates[{index}]: its loss is not finite (coordinates too large for f32 distances?)"

@@ -14,6 +14,8 @@
 //! * [`Selector`]: [`Random`], [`Coherence`], [`Contrast`], [`Bid`], [`TvBid`], [`SlidingWindowBid`],
 //!   [`BidReference`], each keeping its per-episode state (the recorded candidate sets) with `reset()`.
 //! * [`Params`] → [`Params::check`] → [`ValidParams`]; [`SelectorKind`] maps names to selectors.
+//! * Baselines the paper omits, which smooth the executed actions instead of choosing among candidates:
+//!   [`TemporalEnsemble`] (ACT's temporal ensembling, AH = 1) and [`Ema`] (bid_lerobot's EMA sampler).
 //! * [`score()`]: one decision from nested arrays, the core of `cargo xtask bid score` (JSON schema there).
 //!
 //! | selector | σ in `L = σ·L_F + (1 − σ)·L_B` | chosen |
@@ -64,6 +66,8 @@
 
 mod coherence;
 mod contrast;
+mod ema;
+mod ensemble;
 mod error;
 mod kernels;
 mod params;
@@ -74,6 +78,8 @@ mod selector;
 
 pub use coherence::backward_coherence;
 pub use contrast::{ContrastScratch, forward_contrast};
+pub use ema::{Ema, EmaParams, ValidEmaParams};
+pub use ensemble::{EnsembleParams, TemporalEnsemble, ValidEnsembleParams};
 pub use error::{Error, Result};
 pub use params::{Distance, Knn, Params, ValidParams};
 pub use score::{ScoreRequest, ScoreResponse, score};
