@@ -67,6 +67,24 @@ pub fn outcomes_of<'a>(
     out
 }
 
+/// [`compare`] of configurations `a` and `b`, their episodes taken from `records`.
+pub fn compare_configs<'a>(
+    records: impl IntoIterator<Item = &'a UnitRecord> + Clone,
+    a: &RunConfig,
+    b: &RunConfig,
+    params: &ValidPairedParams,
+) -> Result<PairedComparison> {
+    compare(
+        &outcomes_of(records.clone(), a),
+        &outcomes_of(records, b),
+        params,
+    )
+    .map_err(|e| match e {
+        EvalError::Config(m) => EvalError::Config(format!("{} vs {}: {m}", a.key(), b.key())),
+        other => other,
+    })
+}
+
 /// Parameters of a paired comparison, unchecked.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairedParams {
@@ -407,5 +425,14 @@ mod tests {
         let c = compare(&a, &b, &params()).unwrap();
         // bid wins {0/0, 0/1, 0/2, 1/2}, vanilla {0/2, 0/3, 1/3}.
         assert_eq!((c.a_only, c.b_only, c.seeds), (3, 2, 2));
+        assert_eq!(compare_configs(&records, &bid, &van, &params()).unwrap(), c);
+        // A configuration with no episodes cannot be compared; the message names both configurations.
+        let other = config(SelectorSpec::Coherence);
+        let e = compare_configs(&records, &bid, &other, &params()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("ah=1/noise=1/bid vs ah=1/noise=1/coherence"),
+            "{e}"
+        );
     }
 }

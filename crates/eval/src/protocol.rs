@@ -248,8 +248,10 @@ mod tests {
         let mut p = ProtocolParams::default();
         p.tuning.base = u64::from(u32::MAX) - 10;
         assert!(msg(p).contains("u32"), "{}", msg(p));
-        let mut p = ProtocolParams::default();
-        p.stride = 0;
+        let p = ProtocolParams {
+            stride: 0,
+            ..Default::default()
+        };
         assert!(msg(p).contains("stride"));
         let mut p = ProtocolParams::default();
         p.tuning.seeds = 0;

@@ -1,8 +1,9 @@
 //! Summary statistics for success rates: spread over seeds, bootstrap intervals, paired tests, power.
 //!
 //! * [`mean_std`] (population std, ddof = 0) and [`mean_sample_std`] (sample std, ddof = 1). The paper's
-//!   "± std over three seeds" is the **sample** std: 10 of its 15 Table 1 cells are reproduced exactly by
-//!   ddof = 1 on per-seed rates of 50 episodes, none by ddof = 0. Tables should use ddof = 1 and say so.
+//!   "± std over three seeds" is the **sample** std: enumerating every triple of per-seed rates of 50
+//!   episodes (steps of 2 %) with the reported mean, 10 of its 15 Table 1 cells are reproduced exactly
+//!   by ddof = 1 and none by ddof = 0. Tables should use ddof = 1 and say so.
 //! * [`bootstrap_ci`]: 95 % percentile-bootstrap interval of a pooled success rate, resampling *episodes*
 //!   within each seed (stratified).
 //! * [`paired_bootstrap_ci`]: 95 % percentile-bootstrap interval of the difference of two success rates
