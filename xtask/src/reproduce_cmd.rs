@@ -241,7 +241,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         ));
     }
     preamble.push(format!(
-        "Protocol: VQ-BeT trained on {} expert demonstrations ({} steps); evaluation from the diffusion_policy legacy reset, seeds {}+i, {} episodes × {} evaluation seeds per configuration, N = {} strong + {} weak samples per decision at temperature {}, success = coverage > 0.95 within {} steps, action noise: {}. Std is the population std over seeds (ddof = 0); brackets are 95 % bootstrap intervals over episodes. TVD-BID and SW-BID rows show the best configuration of the sweep per cell, which flatters them (selection on the test episodes, as in the paper).",
+        "Protocol: VQ-BeT trained on {} expert demonstrations ({} steps); evaluation from the diffusion_policy legacy reset, seeds {}+i, {} episodes × {} evaluation seeds per configuration, N = {} strong + {} weak samples per decision at temperature {}, success = coverage > 0.95 within {} steps, action noise: {}. ± is the sample std over seeds (ddof = 1, as the paper's); brackets are 95 % bootstrap intervals over episodes. TVD-BID and SW-BID rows show the best configuration of the sweep per cell, which flatters them (selection on the test episodes, as in the paper).",
         ds.num_episodes(),
         ds.len(),
         cfg.sweep.rollout.env_seed_start,

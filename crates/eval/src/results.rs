@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 use crate::grid::{RunConfig, WorkUnit};
-use crate::stats::{bootstrap_ci, mean_std};
+use crate::stats::{bootstrap_ci, mean_sample_std};
 use crate::store::Keyed;
 
 /// What happened in one episode.
@@ -63,7 +63,7 @@ pub struct ConfigSummary {
     pub success_per_seed: Vec<f64>,
     /// Mean of `success_per_seed`.
     pub success_mean: f64,
-    /// Population std (ddof = 0) of `success_per_seed`.
+    /// Sample std (ddof = 1, as the paper's ± values) of `success_per_seed`; NaN with a single seed.
     pub success_std: f64,
     /// 95 % bootstrap interval of the pooled success %.
     pub success_ci: (f64, f64),
@@ -123,7 +123,7 @@ pub fn summarise<'a>(
             }
             let all: Vec<&EpisodeResult> = seeds.values().flatten().copied().collect();
             let n = all.len().max(1) as f64;
-            let (success_mean, success_std) = mean_std(&per_seed);
+            let (success_mean, success_std) = mean_sample_std(&per_seed);
             // The interval's resampling seed depends only on the configuration, not on run order.
             let ci_seed = ck.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
                 (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
@@ -191,7 +191,9 @@ mod tests {
         ];
         let s = &summarise(&records, 200)[0];
         assert_eq!(s.success_per_seed, vec![50.0, 100.0]);
-        assert_eq!((s.success_mean, s.success_std), (75.0, 25.0));
+        assert_eq!(s.success_mean, 75.0);
+        // Sample std (ddof = 1) of [50, 100]: sqrt(2 · 25² / 1) = 25·√2.
+        assert!((s.success_std - 25.0 * 2f64.sqrt()).abs() < 1e-12);
         assert_eq!(s.episodes, 4);
         assert!((s.mean_tvd.unwrap() - 0.4).abs() < 1e-12);
         assert_eq!(s.mean_latent_diff, None);

@@ -132,9 +132,9 @@ pub fn table1_markdown(lines: &[Table1Line]) -> String {
             match &c.ours {
                 Some(s) => write!(
                     out,
-                    " {:.1} ± {:.1} [{:.1}, {:.1}]{} |",
+                    " {:.1} ± {} [{:.1}, {:.1}]{} |",
                     s.success_mean,
-                    s.success_std,
+                    fmt_std(s.success_std),
                     s.success_ci.0,
                     s.success_ci.1,
                     config_note(&s.config)
@@ -240,6 +240,15 @@ pub fn table2_markdown(lines: &[Table2Line]) -> String {
         .unwrap();
     }
     out
+}
+
+/// A sample std for a table cell: one decimal, or "–" where one seed leaves it undefined.
+fn fmt_std(std: f64) -> String {
+    if std.is_finite() {
+        format!("{std:.1}")
+    } else {
+        "–".into()
+    }
 }
 
 #[cfg(test)]
