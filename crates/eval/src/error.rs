@@ -23,8 +23,8 @@ pub enum EvalError {
     /// The policy failed while sampling, or its inputs were rejected (the `vqbet` crate).
     #[error("policy: {0}")]
     Policy(#[from] vqbet::Error),
-    /// A checkpoint could not be loaded or does not fit the evaluation.
-    #[error("checkpoint {path}: {source}")]
+    /// A checkpoint could not be loaded (the `vqbet` message names the file; `path` keeps it for callers).
+    #[error("{source}")]
     Checkpoint {
         /// The checkpoint file.
         path: PathBuf,
