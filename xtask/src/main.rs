@@ -16,6 +16,7 @@ mod policy_cmd;
 mod progress;
 mod reproduce_cmd;
 mod sim_cmd;
+mod slurm_cmd;
 mod tidy_cmd;
 mod train_cmd;
 

@@ -58,6 +58,14 @@ pub struct ReproduceArgs {
     /// Folder holding data/, runs/ and results/.
     #[arg(long, default_value = ".")]
     root: PathBuf,
+    /// Make the demonstrations and checkpoints, then stop (the prepare job of a --slurm run).
+    #[arg(long)]
+    prepare_only: bool,
+    /// Fail instead of making demonstrations or checkpoints (array tasks: they never race to make them).
+    #[arg(long, conflicts_with = "force")]
+    cached_only: bool,
+    #[command(flatten)]
+    slurm: crate::slurm_cmd::SlurmArgs,
 }
 
 /// Arguments of `merge`.
@@ -104,6 +112,9 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         print!("{}", cfg.to_toml());
         return Ok(());
     }
+    if a.slurm.slurm {
+        return crate::slurm_cmd::run(&a.slurm, &cfg, &a.root);
+    }
     let shard = a
         .shard
         .as_deref()
@@ -121,6 +132,12 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     // Stage 1: demonstrations.
     let redo_demos = force(Stage::Demos) || !paths.dataset.exists();
+    if redo_demos && a.cached_only {
+        bail!(
+            "--cached-only: no demonstrations at {}",
+            paths.dataset.display()
+        );
+    }
     if redo_demos {
         eprintln!("[1/4] demonstrations → {}", paths.dataset.display());
         generate_demos(&cfg.demos, &paths.dataset)?;
@@ -140,6 +157,11 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     }
     if paths.strong().exists() && paths.weak().exists() {
         eprintln!("[2/4] training: cached {}", paths.run_dir.display());
+    } else if a.cached_only {
+        bail!(
+            "--cached-only: no checkpoints in {}",
+            paths.run_dir.display()
+        );
     } else {
         eprintln!("[2/4] training → {}", paths.run_dir.display());
         let vcfg = cfg.train.clone().check()?;
@@ -165,13 +187,16 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         }
     }
 
+    if a.prepare_only {
+        eprintln!("prepared: demonstrations and checkpoints are in place");
+        return Ok(());
+    }
+
     // Stage 3: the sweep.
     let store_path = if shard == Shard::ALL {
         paths.store()
     } else {
-        paths
-            .results
-            .join(format!("store-shard{}of{}.jsonl", shard.index, shard.count))
+        paths.shard_store(shard)
     };
     if (redo_train || force(Stage::Sweep)) && store_path.exists() {
         std::fs::remove_file(&store_path)

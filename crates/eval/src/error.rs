@@ -32,6 +32,10 @@ pub enum EvalError {
         /// What failed.
         msg: String,
     },
+    /// A SLURM command (`sbatch`, `squeue`, `scontrol`) failed or answered something unexpected; the
+    /// message names the command.
+    #[error("slurm: {0}")]
+    Slurm(String),
 }
 
 impl EvalError {

@@ -22,6 +22,7 @@ pub mod results;
 pub mod rng;
 pub mod rollout;
 pub mod serve;
+pub mod slurm;
 pub mod stats;
 pub mod store;
 pub mod sweep;

@@ -82,6 +82,13 @@ impl Paths {
         self.results.join("store.jsonl")
     }
 
+    /// The results store of sweep shard `shard` (`store-shard<i>of<n>.jsonl` beside [`Paths::store`]);
+    /// `cargo xtask merge` combines them into the store.
+    pub fn shard_store(&self, shard: crate::grid::Shard) -> PathBuf {
+        self.results
+            .join(format!("store-shard{}of{}.jsonl", shard.index, shard.count))
+    }
+
     /// The strong checkpoint.
     pub fn strong(&self) -> PathBuf {
         self.run_dir.join("strong.safetensors")
@@ -112,15 +119,26 @@ fn demo_expert() -> pusht_sim::expert::ExpertParams {
 }
 
 impl ReproduceConfig {
-    /// `quick` (the default: a few minutes on 2 cores; its numbers are not meaningful) or `paper` (the
-    /// full protocol of §4: 200 demonstrations, the `cpu` VQ-BeT, the whole grid, 3 seeds).
+    /// `quick` (the default: a few minutes on 2 cores; its numbers are not meaningful), `smoke` (the
+    /// tiny preset of the tests and the SLURM self-test, about a minute on 2 cores; today equal to
+    /// `quick` but for its name) or `paper` (the full protocol of §4: 200 demonstrations, the `cpu`
+    /// VQ-BeT, the whole grid, 3 seeds).
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "quick" => Ok(Self::quick()),
+            "smoke" => Ok(Self::smoke()),
             "paper" => Ok(Self::paper()),
             other => Err(EvalError::Config(format!(
-                "unknown preset {other:?}: expected quick or paper"
+                "unknown preset {other:?}: expected quick, smoke or paper"
             ))),
+        }
+    }
+
+    /// The tests' preset: stays tiny when `quick` grows into a real (slower) reproduction.
+    fn smoke() -> Self {
+        Self {
+            preset: "smoke".into(),
+            ..Self::quick()
         }
     }
 
@@ -259,7 +277,7 @@ mod tests {
 
     #[test]
     fn presets_are_valid_and_round_trip() {
-        for name in ["quick", "paper"] {
+        for name in ["quick", "smoke", "paper"] {
             let c = ReproduceConfig::preset(name).unwrap();
             c.check().unwrap();
             assert_eq!(ReproduceConfig::from_toml_str(&c.to_toml()).unwrap(), c);
