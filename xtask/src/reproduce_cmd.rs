@@ -37,7 +37,7 @@ and CSV/JSON. Each artifact is cached by a hash of the configuration it depends 
 Ctrl-C stops at the next safe point; nothing finished is lost."
 )]
 pub struct ReproduceArgs {
-    /// Built-in preset: quick or paper.
+    /// Built-in preset: quick, smoke (the tests' tiny one) or paper.
     #[arg(long, default_value = "quick")]
     preset: String,
     /// A configuration file instead of a preset (see --print-config for the format).

@@ -42,7 +42,8 @@ pub struct SlurmArgs {
     /// Seconds between squeue polls with --wait.
     #[arg(long, requires = "wait", default_value_t = 10)]
     poll_seconds: u64,
-    /// The binary the jobs run (default: this one); it is copied into the job folder.
+    /// The binary the jobs run (default: this one); it is copied into the job folder (with --tasks, the
+    /// first submission's copy is kept unless --bin is given).
     #[arg(long, requires = "slurm")]
     bin: Option<PathBuf>,
 }
@@ -87,7 +88,9 @@ pub fn run(a: &SlurmArgs, cfg: &ReproduceConfig, root: &Path) -> Result<()> {
         slurm::check_resubmission(&f, &paths, t)?;
     }
     let with_prepare = p.tasks.is_none() && slurm::needs_prepare(&paths);
-    slurm::write_job_folder(&f, &p, cfg, &bin, p.tasks.is_some())?;
+    // A resubmission keeps the first submission's binary unless --bin names another.
+    let keep_bin = p.tasks.is_some() && a.bin.is_none();
+    slurm::write_job_folder(&f, &p, cfg, &bin, keep_bin)?;
 
     if a.print_sbatch {
         for job in [Job::Prepare, Job::Shards, Job::Merge] {
