@@ -208,7 +208,6 @@ compare() {
     say "$what: tables.json, summaries.json and the $(wc -l < "$res_multi/store.jsonl") store records are byte-identical to the one-process run's"
 }
 compare "3-task array + merge"
-ls "$res_multi"/slurm/logs/ > /dev/null
 
 # ---- 5. Resume one failed task alone ----
 shard1="$res_multi/store-shard1of3.jsonl"
