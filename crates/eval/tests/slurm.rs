@@ -153,7 +153,7 @@ fn index_lists_follow_sbatch() {
 
 #[test]
 fn scripts_run_the_frozen_binary_on_the_right_shards() {
-    let root = Path::new("/shared/tvbid");
+    let root = Path::new("/cluster/tvbid");
     let (cfg, f) = folder(root, 3);
     let results = cfg.paths(root).results;
     let p = SlurmParams {
@@ -167,7 +167,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     let bin = bin.to_str().unwrap();
     let cfg_file = results.join("slurm/config.toml");
     let common = format!(
-        "--config {} --root /shared/tvbid",
+        "--config {} --root /cluster/tvbid",
         cfg_file.to_str().unwrap()
     );
 
@@ -181,7 +181,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
         "#SBATCH --cpus-per-task=2",
         "#SBATCH --time=4:00:00",
         "#SBATCH --partition=long",
-        "#SBATCH --chdir=/shared/tvbid",
+        "#SBATCH --chdir=/cluster/tvbid",
         "#SBATCH --kill-on-invalid-dep=yes",
     ] {
         assert!(prepare.contains(line), "{line} missing:\n{prepare}");
@@ -226,7 +226,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
 #[test]
 fn paths_the_scripts_cannot_hold_are_refused() {
     let p = params().check(72).unwrap();
-    for root in ["/shared/my runs", "/shared/100%", "relative/root"] {
+    for root in ["/cluster/my runs", "/cluster/100%", "relative/root"] {
         let (_, f) = folder(Path::new(root), 3);
         let e = slurm::render(Job::Shards, &f, &p).unwrap_err().to_string();
         assert!(e.contains(root), "{root}: {e}");
