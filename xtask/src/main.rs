@@ -17,6 +17,7 @@ mod progress;
 mod reproduce_cmd;
 mod sampling_args;
 mod sim_cmd;
+mod slurm_cmd;
 mod tidy_cmd;
 mod train_cmd;
 

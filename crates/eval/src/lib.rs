@@ -25,6 +25,7 @@ pub mod rng;
 pub mod rollout;
 pub mod selection;
 pub mod serve;
+pub mod slurm;
 pub mod stats;
 pub mod store;
 pub mod sweep;
