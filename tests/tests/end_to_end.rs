@@ -31,7 +31,7 @@ fn demos_train_sweep_report() {
     assert_eq!(ds.num_episodes(), 6);
 
     // Training: the tiny model for a few steps of each phase.
-    let mut cfg = ReproduceConfig::preset("quick").unwrap();
+    let mut cfg = ReproduceConfig::preset("smoke").unwrap();
     cfg.train.phase1.steps = 40;
     cfg.train.phase2.steps = 40;
     let vcfg = cfg.train.clone().check().unwrap();

@@ -30,7 +30,7 @@ fn browser() -> Option<PathBuf> {
 
 /// A real report of a tiny sweep with the scripted policy (no training): tables, figures, one GIF.
 fn make_report(dir: &Path) -> (PathBuf, usize, usize) {
-    let mut cfg = ReproduceConfig::preset("quick").unwrap();
+    let mut cfg = ReproduceConfig::preset("smoke").unwrap();
     cfg.sweep.grid = Grid {
         ah: vec![1, 3],
         noise: vec![0.0, 1.0],
