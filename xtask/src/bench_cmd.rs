@@ -15,6 +15,30 @@ pub enum BenchCmd {
     /// training step at the preset's batch size on `--threads` threads), and `threads`; the minima
     /// of the decision and training-step times are added (robust when the machine is shared).
     Policy(PolicyArgs),
+    /// Lockstep rollout throughput against batch 1, in one process on the same episodes.
+    ///
+    /// Random weights of the preset's architecture, TV-BID (s = 1, 12 bins), AH = 1, official noise
+    /// η = 1, N = 20 strong + 20 weak, 300-step episodes, run first at batch 1 then at `--batch`.
+    /// Prints one JSON line: `batch`, `threads`, `episodes`, `episode_steps_per_s`, `decisions_per_s`,
+    /// `batch1_episode_steps_per_s`, `speedup`, `records_identical`.
+    Rollouts(RolloutsArgs),
+}
+
+/// Arguments of `bench rollouts`.
+#[derive(clap::Args)]
+pub struct RolloutsArgs {
+    /// Model preset: `official`, `cpu` or `tiny`.
+    #[arg(long, default_value = "cpu", value_parser = ["official", "cpu", "tiny"])]
+    preset: String,
+    /// Episodes (each run twice; default: 2 x threads x batch, so that batches stay full).
+    #[arg(long)]
+    episodes: Option<usize>,
+    /// Lockstep batch per thread (default: eval's DEFAULT_BATCH).
+    #[arg(long, default_value_t = eval::lockstep::DEFAULT_BATCH)]
+    batch: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 /// Arguments of `bench policy`.
@@ -56,7 +80,23 @@ struct PolicyReport {
 pub fn run(c: BenchCmd) -> Result<()> {
     match c {
         BenchCmd::Policy(a) => policy(a),
+        BenchCmd::Rollouts(a) => rollouts(a),
     }
+}
+
+fn rollouts(a: RolloutsArgs) -> Result<()> {
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(threads > 0, "--threads must be > 0");
+    anyhow::ensure!(a.batch > 0, "--batch must be > 0");
+    let episodes = a.episodes.unwrap_or(2 * threads * a.batch);
+    anyhow::ensure!(episodes > 0, "--episodes must be > 0");
+    let cfg = vqbet::Params::preset(&a.preset)?.check()?;
+    let strong = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 0))?;
+    let weak = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 1))?;
+    let r = eval::rollout_bench::bench_rollouts(&strong, &weak, episodes, a.batch, threads)?;
+    crate::io::print_json(&r)
 }
 
 fn policy(a: PolicyArgs) -> Result<()> {

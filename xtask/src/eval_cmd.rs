@@ -68,6 +68,9 @@ pub struct EvalArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Episodes advanced together per thread (lockstep batch; results do not depend on it).
+    #[arg(long, default_value_t = eval::lockstep::DEFAULT_BATCH)]
+    batch: usize,
 }
 
 /// Loads `--checkpoint` and, when `selector` uses one, the weak policy (`--weak`, default
@@ -142,7 +145,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let done = AtomicU64::new(0);
     let start = std::time::Instant::now();
     let results = pool.install(|| {
-        eval::sweep::run_episodes(
+        eval::sweep::run_episodes_with(
             &config,
             &rollout,
             &bid::Params::default(),
@@ -151,6 +154,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             &strong,
             &weak,
             &EnvParams::default(),
+            eval::lockstep::Lockstep { batch: a.batch },
             &|r| {
                 let w =
                     wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);

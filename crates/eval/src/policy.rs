@@ -70,9 +70,38 @@ pub trait ChunkPolicy: Clone + Send {
         rng: &mut ChaCha8Rng,
         out: &mut PolicySamples,
     ) -> Result<()>;
+
+    /// The batched part of a lockstep decision ([`crate::lockstep`]): whatever can be shared by all
+    /// `windows` at `temperature` (VQ-BeT: one GPT + heads forward over every window). Followed by one
+    /// [`draw_prepared`](Self::draw_prepared) per window. The default does nothing.
+    fn prepare_batch(
+        &mut self,
+        windows: &[[[f32; OBS_DIM]; OBS_WINDOW]],
+        temperature: f32,
+    ) -> Result<()> {
+        let _ = (windows, temperature);
+        Ok(())
+    }
+
+    /// Draws `n` chunks for window `b` of the last [`prepare_batch`](Self::prepare_batch) (called with
+    /// the same `windows` and `temperature`) from `rng`. Must give exactly what
+    /// [`sample`](Self::sample) gives for that window and generator state, whatever the other windows:
+    /// this is what makes lockstep results independent of the batch. The default calls `sample`.
+    fn draw_prepared(
+        &mut self,
+        windows: &[[[f32; OBS_DIM]; OBS_WINDOW]],
+        b: usize,
+        n: usize,
+        temperature: f32,
+        rng: &mut ChaCha8Rng,
+        out: &mut PolicySamples,
+    ) -> Result<()> {
+        self.sample(&windows[b], n, temperature, rng, out)
+    }
 }
 
-/// VQ-BeT: one GPT forward per decision, then `n` independent code samples.
+/// VQ-BeT: one GPT forward per decision (or per lockstep batch of decisions), then `n` independent
+/// code samples.
 #[derive(Clone, Debug)]
 pub struct VqBetPolicy {
     policy: vqbet::Policy,
@@ -128,6 +157,39 @@ impl ChunkPolicy for VqBetPolicy {
                 &mut self.samples,
             )
             .map_err(|e| EvalError::Config(format!("sampling: {e}")))?;
+        self.copy_out(n, out);
+        Ok(())
+    }
+
+    fn prepare_batch(
+        &mut self,
+        windows: &[[[f32; OBS_DIM]; OBS_WINDOW]],
+        temperature: f32,
+    ) -> Result<()> {
+        self.policy
+            .prepare(windows, temperature)
+            .map_err(|e| EvalError::Config(format!("sampling: {e}")))
+    }
+
+    fn draw_prepared(
+        &mut self,
+        _windows: &[[[f32; OBS_DIM]; OBS_WINDOW]],
+        b: usize,
+        n: usize,
+        _temperature: f32,
+        rng: &mut ChaCha8Rng,
+        out: &mut PolicySamples,
+    ) -> Result<()> {
+        self.policy
+            .draw(b, n, rng, &mut self.samples)
+            .map_err(|e| EvalError::Config(format!("sampling: {e}")))?;
+        self.copy_out(n, out);
+        Ok(())
+    }
+}
+
+impl VqBetPolicy {
+    fn copy_out(&self, n: usize, out: &mut PolicySamples) {
         out.n = n;
         out.chunk_len = self.samples.chunk_len;
         out.latent_dim = self.samples.latent_dim;
@@ -136,7 +198,6 @@ impl ChunkPolicy for VqBetPolicy {
         out.latents.clear();
         out.latents
             .extend_from_slice(&self.samples.latents[..n * self.samples.latent_dim]);
-        Ok(())
     }
 }
 

@@ -21,6 +21,7 @@
 
 use bid::{Input, Losses, Selector};
 use pusht_sim::PushTEnv;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tvd::Chunks;
 
@@ -126,11 +127,206 @@ pub struct Recording {
 pub struct Scratch {
     strong: PolicySamples,
     weak: PolicySamples,
+}
+
+/// One episode as a state machine, so that a lockstep runner ([`crate::lockstep`]) can interleave many:
+/// [`EpisodeRun::start`], then until [`EpisodeRun::is_done`]: when [`EpisodeRun::needs_decision`], the
+/// caller draws the strong (and weak) samples for [`EpisodeRun::window`] from
+/// [`EpisodeRun::rngs`] and calls [`EpisodeRun::decide`]; then [`EpisodeRun::step`]. [`run_episode`] is
+/// this loop for one episode, so both paths share every line of the protocol.
+#[derive(Clone, Debug)]
+pub struct EpisodeRun {
+    ah: usize,
+    max_steps: usize,
+    episode: usize,
+    env_seed: u64,
+    rng_strong: ChaCha8Rng,
+    rng_weak: ChaCha8Rng,
+    rng_noise: ChaCha8Rng,
+    noise: ActionNoise,
+    window: [[f32; OBS_DIM]; OBS_WINDOW],
     losses: Losses,
     plan: Vec<[f32; 2]>,
     prior: Vec<[f32; 2]>,
+    have_prior: bool,
     mean_latent: Vec<f32>,
     prev_latent: Vec<f32>,
+    max_cov: f64,
+    final_cov: f64,
+    success: bool,
+    steps: usize,
+    decisions: usize,
+    tvd_sum: f64,
+    sigma_sum: f64,
+    tvd_n: usize,
+    lat_sum: f64,
+    lat_n: usize,
+}
+
+impl EpisodeRun {
+    /// Resets `env` and `selector` for episode `episode` under evaluation seed `seed`. `params` must
+    /// have passed [`RolloutParams::check`] for chunk length `ph`.
+    pub fn start(
+        env: &mut PushTEnv,
+        selector: &mut dyn Selector,
+        params: &RolloutParams,
+        ph: usize,
+        seed: u64,
+        episode: usize,
+        recording: Option<&mut Recording>,
+    ) -> EpisodeRun {
+        let env_seed = params.env_seed_start + episode as u64;
+        selector.reset();
+        let obs = env.reset(env_seed as u32);
+        let first = obs.keypoint_obs();
+        if let Some(r) = recording {
+            *r = Recording::default();
+            r.states.push(env.state());
+        }
+        EpisodeRun {
+            ah: params.ah,
+            max_steps: params.max_steps as usize,
+            episode,
+            env_seed,
+            rng_strong: stream(seed, episode as u64, Purpose::StrongSamples),
+            rng_weak: stream(seed, episode as u64, Purpose::WeakSamples),
+            rng_noise: stream(seed, episode as u64, Purpose::Noise),
+            noise: ActionNoise::new(params.noise, ph),
+            window: [first; OBS_WINDOW],
+            losses: Losses::default(),
+            plan: vec![[0.0; 2]; ph],
+            prior: Vec::with_capacity(ph),
+            have_prior: false,
+            mean_latent: Vec::new(),
+            prev_latent: Vec::new(),
+            max_cov: env.coverage(),
+            final_cov: env.coverage(),
+            success: false,
+            steps: 0,
+            decisions: 0,
+            tvd_sum: 0.0,
+            sigma_sum: 0.0,
+            tvd_n: 0,
+            lat_sum: 0.0,
+            lat_n: 0,
+        }
+    }
+
+    /// Whether the episode has ended (success or step limit).
+    pub fn is_done(&self) -> bool {
+        self.success || self.steps >= self.max_steps
+    }
+
+    /// Whether the next step starts with a decision (every AH steps).
+    pub fn needs_decision(&self) -> bool {
+        !self.is_done() && self.steps.is_multiple_of(self.ah)
+    }
+
+    /// The observation window (oldest first).
+    pub fn window(&self) -> &[[f32; OBS_DIM]; OBS_WINDOW] {
+        &self.window
+    }
+
+    /// The episode's strong-sample and weak-sample generators.
+    pub fn rngs(&mut self) -> (&mut ChaCha8Rng, &mut ChaCha8Rng) {
+        (&mut self.rng_strong, &mut self.rng_weak)
+    }
+
+    /// A decision from the samples drawn for [`window`](Self::window): selector, noise, traces.
+    /// `weak` has `n = 0` when the selector does not use the weak policy.
+    pub fn decide(
+        &mut self,
+        selector: &mut dyn Selector,
+        strong: &PolicySamples,
+        weak: &PolicySamples,
+        recording: Option<&mut Recording>,
+    ) -> Result<()> {
+        let ph = self.plan.len();
+        let cands = Chunks::new(&strong.chunks, strong.n, ph)
+            .map_err(|e| EvalError::Config(e.to_string()))?;
+        let weak_chunks =
+            Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)
+                .map_err(|e| EvalError::Config(e.to_string()))?;
+        let prior = (self.have_prior && !self.prior.is_empty()).then_some(&self.prior[..]);
+        let d = selector
+            .decide(&Input::new(cands, weak_chunks, prior), &mut self.losses)
+            .map_err(|e| EvalError::Config(format!("selector: {e}")))?;
+        let chosen = strong.chunk(d.chosen);
+        self.noise
+            .perturb(chosen, self.ah, &mut self.rng_noise, &mut self.plan);
+        self.prior.clear();
+        self.prior.extend_from_slice(&self.plan[self.ah..]);
+        self.have_prior = true;
+
+        strong.mean_latent(&mut self.mean_latent);
+        let latent_diff = (!self.prev_latent.is_empty()).then(|| {
+            self.mean_latent
+                .iter()
+                .zip(&self.prev_latent)
+                .map(|(a, b)| f64::from(a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        });
+        std::mem::swap(&mut self.prev_latent, &mut self.mean_latent);
+        if let Some(t) = d.tvd {
+            self.tvd_sum += t;
+            self.sigma_sum += d.sigma;
+            self.tvd_n += 1;
+        }
+        if let Some(l) = latent_diff {
+            self.lat_sum += l;
+            self.lat_n += 1;
+        }
+        self.decisions += 1;
+        if let Some(r) = recording {
+            r.decisions.push(DecisionTrace {
+                step: self.steps as u32,
+                chosen: d.chosen,
+                sigma: d.sigma,
+                tvd: d.tvd,
+                latent_diff,
+            });
+        }
+        Ok(())
+    }
+
+    /// Executes the next planned action in `env`.
+    pub fn step(&mut self, env: &mut PushTEnv, recording: Option<&mut Recording>) -> Result<()> {
+        let a = self.plan[self.steps % self.ah];
+        let action = [f64::from(a[0]), f64::from(a[1])];
+        let r = env
+            .step(action)
+            .map_err(|e| EvalError::Config(format!("env step: {e}")))?;
+        self.steps += 1;
+        self.window.copy_within(1.., 0);
+        self.window[OBS_WINDOW - 1] = r.obs.keypoint_obs();
+        self.max_cov = self.max_cov.max(r.coverage);
+        self.final_cov = r.coverage;
+        if let Some(rec) = recording {
+            rec.actions.push(action);
+            rec.states.push(env.state());
+        }
+        if r.success {
+            self.success = true;
+        }
+        Ok(())
+    }
+
+    /// The episode's result (meaningful once [`is_done`](Self::is_done)).
+    pub fn result(&self) -> EpisodeResult {
+        EpisodeResult {
+            episode: self.episode,
+            env_seed: self.env_seed,
+            success: self.success,
+            steps: self.steps,
+            max_coverage: self.max_cov,
+            final_coverage: self.final_cov,
+            decisions: self.decisions,
+            mean_tvd: (self.tvd_n > 0).then(|| self.tvd_sum / self.tvd_n as f64),
+            mean_sigma: (self.tvd_n > 0).then(|| self.sigma_sum / self.tvd_n as f64),
+            mean_latent_diff: (self.lat_n > 0).then(|| self.lat_sum / self.lat_n as f64),
+        }
+    }
 }
 
 /// Runs episode `episode` under evaluation seed `seed`. `weak` may be `None` for selectors that do not
@@ -148,40 +344,25 @@ pub fn run_episode<P: ChunkPolicy>(
 ) -> Result<EpisodeResult> {
     let ph = strong.chunk_len();
     params.check(ph)?;
-    let env_seed = params.env_seed_start + episode as u64;
-    let mut rng_strong = stream(seed, episode as u64, Purpose::StrongSamples);
-    let mut rng_weak = stream(seed, episode as u64, Purpose::WeakSamples);
-    let mut rng_noise = stream(seed, episode as u64, Purpose::Noise);
-    let mut noise = ActionNoise::new(params.noise, ph);
-    selector.reset();
-
-    let obs = env.reset(env_seed as u32);
-    let first = obs.keypoint_obs();
-    let mut window: [[f32; OBS_DIM]; OBS_WINDOW] = [first; OBS_WINDOW];
-    if let Some(r) = recording.as_deref_mut() {
-        *r = Recording::default();
-        r.states.push(env.state());
-    }
-
+    let mut run = EpisodeRun::start(
+        env,
+        selector,
+        params,
+        ph,
+        seed,
+        episode,
+        recording.as_deref_mut(),
+    );
     let s = scratch;
-    s.plan.resize(ph, [0.0; 2]);
-    s.prior.clear();
-    s.prev_latent.clear();
-    let mut have_prior = false;
-    let (mut max_cov, mut final_cov) = (env.coverage(), env.coverage());
-    let mut success = false;
-    let mut steps = 0usize;
-    let mut decisions = 0usize;
-    let (mut tvd_sum, mut sigma_sum, mut tvd_n) = (0.0, 0.0, 0usize);
-    let (mut lat_sum, mut lat_n) = (0.0, 0usize);
-
-    while steps < params.max_steps as usize {
-        if steps.is_multiple_of(params.ah) {
+    while !run.is_done() {
+        if run.needs_decision() {
+            let window = *run.window();
+            let (rng_strong, rng_weak) = run.rngs();
             strong.sample(
                 &window,
                 params.n_samples,
                 params.temperature,
-                &mut rng_strong,
+                rng_strong,
                 &mut s.strong,
             )?;
             let use_weak = weak.is_some() && params.n_weak > 0;
@@ -190,86 +371,16 @@ pub fn run_episode<P: ChunkPolicy>(
                     &window,
                     params.n_weak,
                     params.temperature,
-                    &mut rng_weak,
+                    rng_weak,
                     &mut s.weak,
                 )?;
             } else {
                 s.weak.n = 0;
                 s.weak.chunks.clear();
             }
-            let cands = Chunks::new(&s.strong.chunks, s.strong.n, ph)
-                .map_err(|e| EvalError::Config(e.to_string()))?;
-            let weak_chunks = Chunks::new(&s.weak.chunks, s.weak.n, ph)
-                .map_err(|e| EvalError::Config(e.to_string()))?;
-            let prior = (have_prior && !s.prior.is_empty()).then_some(&s.prior[..]);
-            let d = selector
-                .decide(&Input::new(cands, weak_chunks, prior), &mut s.losses)
-                .map_err(|e| EvalError::Config(format!("selector: {e}")))?;
-            let chosen = s.strong.chunk(d.chosen);
-            noise.perturb(chosen, params.ah, &mut rng_noise, &mut s.plan);
-            s.prior.clear();
-            s.prior.extend_from_slice(&s.plan[params.ah..]);
-            have_prior = true;
-
-            s.strong.mean_latent(&mut s.mean_latent);
-            let latent_diff = (!s.prev_latent.is_empty()).then(|| {
-                s.mean_latent
-                    .iter()
-                    .zip(&s.prev_latent)
-                    .map(|(a, b)| f64::from(a - b).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            });
-            std::mem::swap(&mut s.prev_latent, &mut s.mean_latent);
-            if let Some(t) = d.tvd {
-                tvd_sum += t;
-                sigma_sum += d.sigma;
-                tvd_n += 1;
-            }
-            if let Some(l) = latent_diff {
-                lat_sum += l;
-                lat_n += 1;
-            }
-            decisions += 1;
-            if let Some(r) = recording.as_deref_mut() {
-                r.decisions.push(DecisionTrace {
-                    step: steps as u32,
-                    chosen: d.chosen,
-                    sigma: d.sigma,
-                    tvd: d.tvd,
-                    latent_diff,
-                });
-            }
+            run.decide(selector, &s.strong, &s.weak, recording.as_deref_mut())?;
         }
-        let a = s.plan[steps % params.ah];
-        let action = [f64::from(a[0]), f64::from(a[1])];
-        let r = env
-            .step(action)
-            .map_err(|e| EvalError::Config(format!("env step: {e}")))?;
-        steps += 1;
-        window.copy_within(1.., 0);
-        window[OBS_WINDOW - 1] = r.obs.keypoint_obs();
-        max_cov = max_cov.max(r.coverage);
-        final_cov = r.coverage;
-        if let Some(rec) = recording.as_deref_mut() {
-            rec.actions.push(action);
-            rec.states.push(env.state());
-        }
-        if r.success {
-            success = true;
-            break;
-        }
+        run.step(env, recording.as_deref_mut())?;
     }
-    Ok(EpisodeResult {
-        episode,
-        env_seed,
-        success,
-        steps,
-        max_coverage: max_cov,
-        final_coverage: final_cov,
-        decisions,
-        mean_tvd: (tvd_n > 0).then(|| tvd_sum / tvd_n as f64),
-        mean_sigma: (tvd_n > 0).then(|| sigma_sum / tvd_n as f64),
-        mean_latent_diff: (lat_n > 0).then(|| lat_sum / lat_n as f64),
-    })
+    Ok(run.result())
 }

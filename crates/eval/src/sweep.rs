@@ -1,24 +1,26 @@
 //! Running units of work into a results store: resumable, shardable, parallel over episodes.
 //!
-//! [`run_unit`] evaluates one [`WorkUnit`] (its episodes in parallel with rayon, each on its own clones
-//! of the policies and environment) and returns its [`UnitRecord`]. [`run_sweep`] walks the units of a
-//! shard in canonical order, skips those already in the store, appends each finished one durably and
-//! reports progress; an interruption (`stop` flag, Ctrl-C, `kill -9`) loses at most the unit in flight.
-//! Results are bit-identical for any thread count: an episode's randomness depends only on
-//! (evaluation seed, episode), and episodes are collected in index order.
+//! [`run_unit`] evaluates one [`WorkUnit`] (its episodes in lockstep batches on every thread,
+//! [`crate::lockstep`]) and returns its [`UnitRecord`]. [`run_sweep`] walks the units of a shard in
+//! canonical order, skips those already in the store, runs the pending ones in groups whose episodes
+//! share lockstep batches, appends each finished unit durably and reports progress; an interruption
+//! (`stop` flag, Ctrl-C, `kill -9`) loses at most the group in flight. Results are bit-identical for
+//! any thread count and batch size: an episode's randomness depends only on (evaluation seed,
+//! episode), a window's policy forward does not depend on its batch, and episodes are collected in
+//! index order.
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use bid::{Selector, SelectorKind};
-use pusht_sim::{EnvParams, PushTEnv};
+use pusht_sim::EnvParams;
 
 use crate::error::{EvalError, Result};
 use crate::grid::{Grid, RunConfig, SelectorSpec, Shard, WorkUnit};
 use crate::policy::ChunkPolicy;
 use crate::results::{EpisodeResult, UnitRecord};
-use crate::rollout::{RolloutParams, Scratch, run_episode};
+use crate::lockstep::{Job, Lockstep, run_jobs};
+use crate::rollout::RolloutParams;
 use crate::store::Store;
 
 /// What to run: the grid, episodes per seed, and the fixed rollout and selector settings.
@@ -68,7 +70,8 @@ pub fn rollout_for(config: &RunConfig, spec: &SweepSpec) -> RolloutParams {
 }
 
 /// Runs episodes `episodes` of `config` under evaluation seed `seed` in parallel (rayon), collected in
-/// episode order; `on_episode` is called (from worker threads) after each one finishes.
+/// episode order; `on_episode` is called (from worker threads) after each one finishes. Lockstep
+/// batches of the default size ([`Lockstep::default`]); see [`run_episodes_with`].
 pub fn run_episodes<P: ChunkPolicy + Sync>(
     config: &RunConfig,
     rollout: &RolloutParams,
@@ -80,28 +83,45 @@ pub fn run_episodes<P: ChunkPolicy + Sync>(
     env_params: &EnvParams,
     on_episode: &(dyn Fn(&EpisodeResult) + Sync),
 ) -> Result<Vec<EpisodeResult>> {
+    run_episodes_with(
+        config,
+        rollout,
+        selector,
+        seed,
+        episodes,
+        strong,
+        weak,
+        env_params,
+        Lockstep::default(),
+        on_episode,
+    )
+}
+
+/// [`run_episodes`] with an explicit lockstep batch size (results do not depend on it).
+pub fn run_episodes_with<P: ChunkPolicy + Sync>(
+    config: &RunConfig,
+    rollout: &RolloutParams,
+    selector: &bid::Params,
+    seed: u64,
+    episodes: std::ops::Range<usize>,
+    strong: &P,
+    weak: &P,
+    env_params: &EnvParams,
+    lockstep: Lockstep,
+    on_episode: &(dyn Fn(&EpisodeResult) + Sync),
+) -> Result<Vec<EpisodeResult>> {
     rollout.check(strong.chunk_len())?;
-    // Fail on bad settings before spawning work.
-    build_selector(config, selector)?;
-    PushTEnv::new(env_params.clone()).map_err(|e| EvalError::Config(e.to_string()))?;
-    let needs_weak = config.selector.needs_weak();
-    let results: Vec<Result<EpisodeResult>> = episodes
-        .into_par_iter()
-        .map_init(
-            || {
-                let env = PushTEnv::new(env_params.clone()).expect("checked above");
-                let sel = build_selector(config, selector).expect("checked above");
-                (env, sel, strong.clone(), weak.clone(), Scratch::default())
-            },
-            |(env, sel, s, w, scratch), ep| {
-                let w = needs_weak.then_some(w);
-                let r = run_episode(env, s, w, sel.as_mut(), rollout, seed, ep, scratch, None)?;
-                on_episode(&r);
-                Ok(r)
-            },
-        )
+    let jobs: Vec<Job<'_>> = episodes
+        .map(|episode| Job {
+            config,
+            rollout,
+            seed,
+            episode,
+        })
         .collect();
-    results.into_iter().collect()
+    run_jobs(
+        &jobs, selector, strong, weak, env_params, lockstep, on_episode,
+    )
 }
 
 /// Evaluates one unit: its episodes in parallel, collected in order.
@@ -143,7 +163,8 @@ pub struct Progress {
 }
 
 /// Runs the units of `shard` not yet in `store`, appending each as it finishes. Returns the final
-/// progress; stops early (without error) when `stop` is set.
+/// progress; stops early (without error) when `stop` is set. Lockstep batches of the default size; see
+/// [`run_sweep_with`].
 pub fn run_sweep<P: ChunkPolicy + Sync>(
     spec: &SweepSpec,
     shard: Shard,
@@ -154,6 +175,42 @@ pub fn run_sweep<P: ChunkPolicy + Sync>(
     stop: &AtomicBool,
     on_progress: &mut dyn FnMut(Progress),
 ) -> Result<Progress> {
+    run_sweep_with(
+        spec,
+        shard,
+        strong,
+        weak,
+        env_params,
+        store,
+        stop,
+        Lockstep::default(),
+        on_progress,
+    )
+}
+
+/// Most units run together in one lockstep group (bounds what an interruption loses).
+pub const GROUP_MAX_UNITS: usize = 64;
+/// A group gathers at least this many batches' worth of episodes (keeps batches full past the first
+/// finished episodes: a group's last episodes run in a draining batch).
+pub const GROUP_BATCHES: usize = 4;
+
+/// [`run_sweep`] with an explicit lockstep batch size. Pending units are run in groups (at least
+/// [`GROUP_BATCHES`] x threads x batch episodes, at most [`GROUP_MAX_UNITS`] units) whose episodes
+/// share lockstep batches across configurations and seeds; each group's units are appended in
+/// canonical order when it finishes, so an interruption loses at most the group in flight. Records
+/// do not depend on the batch size, the grouping or the thread count.
+pub fn run_sweep_with<P: ChunkPolicy + Sync>(
+    spec: &SweepSpec,
+    shard: Shard,
+    strong: &P,
+    weak: &P,
+    env_params: &EnvParams,
+    store: &mut Store<UnitRecord>,
+    stop: &AtomicBool,
+    lockstep: Lockstep,
+    on_progress: &mut dyn FnMut(Progress),
+) -> Result<Progress> {
+    lockstep.check()?;
     spec.grid.check(strong.chunk_len())?;
     let units = shard.select(&spec.grid.units(spec.episodes, spec.block));
     let mut p = Progress {
@@ -161,18 +218,63 @@ pub fn run_sweep<P: ChunkPolicy + Sync>(
         total: units.len(),
         skipped: 0,
     };
-    for unit in &units {
-        if store.contains(&unit.key()) {
+    let target = GROUP_BATCHES * rayon::current_num_threads().max(1) * lockstep.batch;
+    let mut i = 0;
+    while i < units.len() {
+        if store.contains(&units[i].key()) {
             p.skipped += 1;
-        } else {
-            if stop.load(Ordering::Relaxed) {
-                break;
-            }
-            let rec = run_unit(unit, spec, strong, weak, env_params)?;
-            store.append(&rec)?;
+            p.done += 1;
+            on_progress(p);
+            i += 1;
+            continue;
         }
-        p.done += 1;
-        on_progress(p);
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        // The next group: pending units from `i` on.
+        let mut group = Vec::new();
+        let mut episodes = 0;
+        while i < units.len() && group.len() < GROUP_MAX_UNITS && episodes < target {
+            if !store.contains(&units[i].key()) {
+                episodes += units[i].episodes;
+                group.push(units[i]);
+            }
+            i += 1;
+        }
+        let rollouts: Vec<RolloutParams> =
+            group.iter().map(|u| rollout_for(&u.config, spec)).collect();
+        let jobs: Vec<Job<'_>> = group
+            .iter()
+            .zip(&rollouts)
+            .flat_map(|(u, r)| {
+                (u.first_episode..u.first_episode + u.episodes).map(move |episode| Job {
+                    config: &u.config,
+                    rollout: r,
+                    seed: u.seed,
+                    episode,
+                })
+            })
+            .collect();
+        let results = run_jobs(
+            &jobs,
+            &spec.selector,
+            strong,
+            weak,
+            env_params,
+            lockstep,
+            &|_| {},
+        )?;
+        let mut results = results.into_iter();
+        for u in &group {
+            let rec = UnitRecord {
+                key: u.key(),
+                unit: *u,
+                episodes: results.by_ref().take(u.episodes).collect(),
+            };
+            store.append(&rec)?;
+            p.done += 1;
+            on_progress(p);
+        }
     }
     Ok(p)
 }

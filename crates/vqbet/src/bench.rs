@@ -117,6 +117,41 @@ pub fn strong_weak_times(
     Ok(times)
 }
 
+/// Milliseconds of `iters` batched BID decisions: one [`Policy::prepare`] of `batch` windows per
+/// policy, then `n` samples per window from each window's own generator (the lockstep rollout path).
+pub fn batched_strong_weak_times(
+    strong: &mut Policy,
+    weak: &mut Policy,
+    n: usize,
+    batch: usize,
+    iters: usize,
+) -> Result<Vec<f64>> {
+    let obs = obs_windows(batch);
+    let mut out: Vec<(Samples, Samples)> = vec![Default::default(); batch];
+    let mut rngs: Vec<(ChaCha8Rng, ChaCha8Rng)> = (0..batch as u64)
+        .map(|b| (ChaCha8Rng::seed_from_u64(2 * b), ChaCha8Rng::seed_from_u64(2 * b + 1)))
+        .collect();
+    let mut one = || -> Result<()> {
+        strong.prepare(&obs, 1.0)?;
+        weak.prepare(&obs, 1.0)?;
+        for (b, ((a, w), (ra, rw))) in out.iter_mut().zip(&mut rngs).enumerate() {
+            strong.draw(b, n, ra, a)?;
+            weak.draw(b, n, rw, w)?;
+        }
+        Ok(())
+    };
+    for _ in 0..3 {
+        one()?;
+    }
+    let mut times = Vec::with_capacity(iters);
+    for _ in 0..iters {
+        let t0 = Instant::now();
+        one()?;
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(times)
+}
+
 /// A phase-2 training step of `cfg` ready to be timed: random model, synthetic windows.
 pub struct TrainStepBench {
     cfg: ValidConfig,

@@ -1,11 +1,19 @@
 //! Inference: N sampled action chunks per observation window, batched over environments.
 //!
-//! Per call: one GPT forward over every window, the heads on the last token only, then for each window
-//! and each of the `N` samples an independent code per residual layer drawn from
-//! `softmax(logits_g / T)` (as the official rollout, §1.7), and
-//! `chunk = decode(sum_g e_g[c_g]) * act_scale + sum_g offset_g[c_g]`. The decoder is frozen, so
-//! `decode(...)` is a precomputed table over the `C^G` code tuples: a sample costs a few additions.
-//! Each sample's latent `sum_g e_g[c_g]` is returned for the paper's latent-difference statistic (§5.2).
+//! Per call: one GPT forward over every window ([`crate::infer`]: matrix-matrix products over all
+//! `batch x 5` tokens), the heads on the last token only, then for each window and each of the `N`
+//! samples an independent code per residual layer drawn from `softmax(logits_g / T)` (as the official
+//! rollout, §1.7), and `chunk = decode(sum_g e_g[c_g]) * act_scale + sum_g offset_g[c_g]`. The decoder
+//! is frozen, so `decode(...)` is a precomputed table over the `C^G` code tuples: a sample costs a few
+//! additions. Each sample's latent `sum_g e_g[c_g]` is returned for the paper's latent-difference
+//! statistic (§5.2).
+//!
+//! Two ways to call it: [`Policy::sample`] draws every window's samples from one generator (order
+//! window, sample, layer); [`Policy::prepare`] + [`Policy::draw`] run the batched forward once and then
+//! let each window draw from its own generator, which is what lockstep rollouts need. A window's
+//! probabilities and offsets are bit-identical whatever other windows share the batch (the products
+//! have a fixed per-row rounding, [`crate::rowkernel`]), so with per-window generators its samples do
+//! not depend on the batch at all.
 //!
 //! All buffers belong to the [`Policy`] (workspace) and the caller's [`Samples`]; after the first call
 //! with a given batch size and `N`, sampling does not allocate. Results are a deterministic function of
@@ -14,8 +22,7 @@
 use crate::checkpoint;
 use crate::config::{ACT_DIM, OBS_DIM};
 use crate::error::{Error, Result};
-use crate::gpt::GptCache;
-use crate::layers::MlpCache;
+use crate::infer::{InferCache, gpt_last_tokens, mlp_forward};
 use crate::loss::{sample_index, softmax, tuple_index};
 use crate::model::VqBet;
 use crate::tensor::ensure_len;
@@ -28,12 +35,14 @@ use std::path::Path;
 pub struct Policy {
     model: VqBet<f32>,
     decode_table: Vec<f32>,
-    gpt: GptCache<f32>,
-    bin: MlpCache<f32>,
-    off: MlpCache<f32>,
+    gpt: InferCache,
+    bin_hidden: [Vec<f32>; 2],
+    off_hidden: [Vec<f32>; 2],
+    logits: Vec<f32>,
+    offsets: Vec<f32>,
     x: Vec<f32>,
-    last: Vec<f32>,
     probs: Vec<f32>,
+    prepared: usize,
     parallel_heads: bool,
 }
 
@@ -87,12 +96,14 @@ impl Policy {
         let decode_table = model.vqvae.decode_table();
         Policy {
             decode_table,
-            gpt: GptCache::default(),
-            bin: MlpCache::default(),
-            off: MlpCache::default(),
+            gpt: InferCache::default(),
+            bin_hidden: Default::default(),
+            off_hidden: Default::default(),
+            logits: Vec::new(),
+            offsets: Vec::new(),
             x: Vec::new(),
-            last: Vec::new(),
             probs: Vec::new(),
+            prepared: 0,
             parallel_heads: false,
             model,
         }
@@ -150,6 +161,24 @@ impl Policy {
         rng: &mut R,
         out: &mut Samples,
     ) -> Result<()> {
+        check_n(n)?;
+        self.prepare(obs_windows, temperature)?;
+        let batch = obs_windows.len();
+        self.shape_samples(out, batch, n);
+        for b in 0..batch {
+            self.draw_into(b, b, n, rng, out);
+        }
+        Ok(())
+    }
+
+    /// The batched forward of a [`draw`](Self::draw) round: GPT and heads for every window, code
+    /// probabilities at `temperature`. Window `b`'s results are bit-identical whatever the other
+    /// windows are.
+    pub fn prepare<const W: usize>(
+        &mut self,
+        obs_windows: &[[[f32; OBS_DIM]; W]],
+        temperature: f32,
+    ) -> Result<()> {
         if W != self.obs_window() {
             return Err(Error::arg(
                 "obs_windows",
@@ -158,9 +187,6 @@ impl Policy {
                     self.obs_window()
                 ),
             ));
-        }
-        if n == 0 {
-            return Err(Error::arg("n_samples", "must be > 0"));
         }
         if !(temperature.is_finite() && temperature > 0.0) {
             return Err(Error::arg(
@@ -177,15 +203,38 @@ impl Policy {
                 format!("window {b} contains a non-finite value"),
             ));
         }
-        let batch = obs_windows.len();
+        self.prepared = 0;
+        if !obs_windows.is_empty() {
+            self.forward(obs_windows, temperature);
+        }
+        self.prepared = obs_windows.len();
+        Ok(())
+    }
+
+    /// Draws `n` samples for window `b` of the last [`prepare`](Self::prepare) from `rng` (order
+    /// sample, residual layer) into `out`, laid out as a batch of one.
+    pub fn draw<R: rand::Rng + ?Sized>(
+        &self,
+        b: usize,
+        n: usize,
+        rng: &mut R,
+        out: &mut Samples,
+    ) -> Result<()> {
+        check_n(n)?;
+        if b >= self.prepared {
+            return Err(Error::arg(
+                "window",
+                format!("window {b} of a prepared batch of {}", self.prepared),
+            ));
+        }
+        self.shape_samples(out, 1, n);
+        self.draw_into(b, 0, n, rng, out);
+        Ok(())
+    }
+
+    fn shape_samples(&self, out: &mut Samples, batch: usize, n: usize) {
         let cfg = &self.model.cfg;
-        let (g_n, c_n, d, l) = (
-            cfg.vqvae.layers,
-            cfg.vqvae.codes,
-            cfg.vqvae.latent_dim,
-            cfg.data.chunk_len,
-        );
-        let cd = l * ACT_DIM;
+        let (g_n, d, l) = (cfg.vqvae.layers, cfg.vqvae.latent_dim, cfg.data.chunk_len);
         out.batch = batch;
         out.n = n;
         out.chunk_len = l;
@@ -194,38 +243,50 @@ impl Policy {
         out.chunks.resize(batch * n * l, [0.0; ACT_DIM]);
         ensure_len(&mut out.latents, batch * n * d);
         out.codes.resize(batch * n * g_n, 0);
-        if batch == 0 {
-            return Ok(());
-        }
-        self.forward(obs_windows, temperature);
-        let offsets = &self.off.out;
+    }
+
+    /// Samples of prepared window `b` into window slot `slot` of `out` (already shaped).
+    fn draw_into<R: rand::Rng + ?Sized>(
+        &self,
+        b: usize,
+        slot: usize,
+        n: usize,
+        rng: &mut R,
+        out: &mut Samples,
+    ) {
+        let cfg = &self.model.cfg;
+        let (g_n, c_n, d, l) = (
+            cfg.vqvae.layers,
+            cfg.vqvae.codes,
+            cfg.vqvae.latent_dim,
+            cfg.data.chunk_len,
+        );
+        let cd = l * ACT_DIM;
+        let offsets = &self.offsets;
         let rvq = &self.model.vqvae.rvq;
         let mut codes = [0u16; 16];
-        for b in 0..batch {
-            for i in 0..n {
-                let s = b * n + i;
-                for g in 0..g_n {
-                    let p = &self.probs[(b * g_n + g) * c_n..(b * g_n + g + 1) * c_n];
-                    codes[g] = sample_index(p, rng.random::<f64>()) as u16;
-                }
-                let codes = &codes[..g_n];
-                out.codes[s * g_n..(s + 1) * g_n].copy_from_slice(codes);
-                let dec = &self.decode_table[tuple_index(codes, c_n) * cd..][..cd];
-                let chunk = &mut out.chunks[s * l..(s + 1) * l];
-                for k in 0..l {
-                    for a in 0..ACT_DIM {
-                        let e = k * ACT_DIM + a;
-                        let mut v = dec[e];
-                        for (g, &c) in codes.iter().enumerate() {
-                            v += offsets[((b * g_n + g) * c_n + c as usize) * cd + e];
-                        }
-                        chunk[k][a] = v;
-                    }
-                }
-                rvq.decode_codes(codes, &mut out.latents[s * d..(s + 1) * d]);
+        for i in 0..n {
+            let s = slot * n + i;
+            for g in 0..g_n {
+                let p = &self.probs[(b * g_n + g) * c_n..(b * g_n + g + 1) * c_n];
+                codes[g] = sample_index(p, rng.random::<f64>()) as u16;
             }
+            let codes = &codes[..g_n];
+            out.codes[s * g_n..(s + 1) * g_n].copy_from_slice(codes);
+            let dec = &self.decode_table[tuple_index(codes, c_n) * cd..][..cd];
+            let chunk = &mut out.chunks[s * l..(s + 1) * l];
+            for k in 0..l {
+                for a in 0..ACT_DIM {
+                    let e = k * ACT_DIM + a;
+                    let mut v = dec[e];
+                    for (g, &c) in codes.iter().enumerate() {
+                        v += offsets[((b * g_n + g) * c_n + c as usize) * cd + e];
+                    }
+                    chunk[k][a] = v;
+                }
+            }
+            rvq.decode_codes(codes, &mut out.latents[s * d..(s + 1) * d]);
         }
-        Ok(())
     }
 
     /// GPT over all windows, heads on the last token, code probabilities at `temperature`.
@@ -243,40 +304,36 @@ impl Policy {
                 );
             }
         }
-        arch.gpt.resize_cache(&mut self.gpt, batch, W);
-        arch.gpt.forward::<f32, rand_chacha::ChaCha8Rng>(
-            &m.prior_params,
-            &self.x,
-            &mut self.gpt,
-            None,
-        );
-        let od = arch.gpt.output_dim();
-        ensure_len(&mut self.last, batch * od);
-        for b in 0..batch {
-            let r = b * W + W - 1;
-            self.last[b * od..(b + 1) * od].copy_from_slice(&self.gpt.out[r * od..(r + 1) * od]);
-        }
-        arch.heads.bin.resize_cache(&mut self.bin, batch);
-        arch.heads.offset.resize_cache(&mut self.off, batch);
-        let (p, last, bin, off) = (&m.prior_params, &self.last, &mut self.bin, &mut self.off);
+        let p = &m.prior_params;
+        gpt_last_tokens(&arch.gpt, p, &self.x, batch, W, &mut self.gpt);
+        let last = &self.gpt.out;
+        let (bh, oh) = (&mut self.bin_hidden, &mut self.off_hidden);
+        let (logits, offsets) = (&mut self.logits, &mut self.offsets);
         if self.parallel_heads {
             rayon::join(
-                || arch.heads.bin.forward(p, last, bin, batch),
-                || arch.heads.offset.forward(p, last, off, batch),
+                || mlp_forward(&arch.heads.bin, p, last, batch, bh, logits),
+                || mlp_forward(&arch.heads.offset, p, last, batch, oh, offsets),
             );
         } else {
-            arch.heads.bin.forward(p, last, bin, batch);
-            arch.heads.offset.forward(p, last, off, batch);
+            mlp_forward(&arch.heads.bin, p, last, batch, bh, logits);
+            mlp_forward(&arch.heads.offset, p, last, batch, oh, offsets);
         }
         ensure_len(&mut self.probs, batch * g_n * c_n);
         for r in 0..batch * g_n {
             softmax(
-                &self.bin.out[r * c_n..(r + 1) * c_n],
+                &self.logits[r * c_n..(r + 1) * c_n],
                 temperature,
                 &mut self.probs[r * c_n..(r + 1) * c_n],
             );
         }
     }
+}
+
+fn check_n(n: usize) -> Result<()> {
+    if n == 0 {
+        return Err(Error::arg("n_samples", "must be > 0"));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

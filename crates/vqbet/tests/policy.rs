@@ -164,3 +164,47 @@ fn bad_arguments_are_errors() {
     p.sample(&none, 4, 1.0, &mut rng, &mut s).unwrap();
     assert_eq!(s.chunks.len(), 0);
 }
+
+#[test]
+fn a_window_draws_the_same_bits_whatever_shares_its_batch() {
+    // Bit-identity (not a tolerance): the batched forward uses fixed-order per-row kernels.
+    let cfg = Params::cpu().check().unwrap();
+    let mut p = Policy::new(VqBet::<f32>::random(&cfg, pusht_stats(), 9));
+    let obs = obs_windows(37);
+    let draw_all = |p: &mut Policy, windows: &[[[f32; 20]; 5]], ids: &[u64]| {
+        p.prepare(windows, 0.8).unwrap();
+        ids.iter()
+            .enumerate()
+            .map(|(b, &id)| {
+                let mut s = Samples::default();
+                p.draw(b, 7, &mut ChaCha8Rng::seed_from_u64(id), &mut s)
+                    .unwrap();
+                s
+            })
+            .collect::<Vec<_>>()
+    };
+    let ids: Vec<u64> = (0..37).collect();
+    let batched = draw_all(&mut p, &obs, &ids);
+    for b in [0usize, 5, 6, 36] {
+        let one = draw_all(&mut p, &obs[b..b + 1], &ids[b..b + 1]);
+        assert_eq!(one[0], batched[b], "window {b}");
+        // `sample` on one window with the same generator gives the same bits too.
+        let mut s = Samples::default();
+        p.sample(&obs[b..b + 1], 7, 0.8, &mut ChaCha8Rng::seed_from_u64(ids[b]), &mut s)
+            .unwrap();
+        assert_eq!(s, batched[b]);
+    }
+    // Reversed batch order.
+    let rev: Vec<_> = obs.iter().rev().copied().collect();
+    let rev_ids: Vec<u64> = ids.iter().rev().copied().collect();
+    let mut r = draw_all(&mut p, &rev, &rev_ids);
+    r.reverse();
+    assert_eq!(r, batched);
+    // A window out of range of the prepared batch is an error.
+    p.prepare(&obs[..1], 0.8).unwrap();
+    let mut s = Samples::default();
+    assert!(matches!(
+        p.draw(1, 3, &mut ChaCha8Rng::seed_from_u64(0), &mut s),
+        Err(Error::Argument { .. })
+    ));
+}
