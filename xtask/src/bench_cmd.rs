@@ -18,9 +18,10 @@ pub enum BenchCmd {
     /// Lockstep rollout throughput against batch 1, in one process on the same episodes.
     ///
     /// Random weights of the preset's architecture, TV-BID (s = 1, 12 bins), AH = 1, official noise
-    /// η = 1, N = 20 strong + 20 weak, 300-step episodes, run first at batch 1 then at `--batch`.
-    /// Prints one JSON line: `batch`, `threads`, `episodes`, `episode_steps_per_s`, `decisions_per_s`,
-    /// `batch1_episode_steps_per_s`, `speedup`, `records_identical`.
+    /// η = 1, N = 20 strong + 20 weak, 300-step episodes, run at batch 1 and at `--batch`, alternating
+    /// `--reps` times (fastest of each reported). Prints one JSON line: `batch`, `threads`, `episodes`,
+    /// `episode_steps_per_s`, `decisions_per_s`, `batch1_episode_steps_per_s`, `speedup`,
+    /// `records_identical`, `reps`.
     Rollouts(RolloutsArgs),
 }
 
@@ -30,7 +31,7 @@ pub struct RolloutsArgs {
     /// Model preset: `official`, `cpu` or `tiny`.
     #[arg(long, default_value = "cpu", value_parser = ["official", "cpu", "tiny"])]
     preset: String,
-    /// Episodes (each run twice; default: 2 x threads x batch, so that batches stay full).
+    /// Episodes (default: threads x batch; all run 300 steps with random weights, so batches stay full).
     #[arg(long)]
     episodes: Option<usize>,
     /// Lockstep batch per thread (default: eval's DEFAULT_BATCH).
@@ -39,6 +40,9 @@ pub struct RolloutsArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Alternating repetitions of each run (the fastest of each is reported).
+    #[arg(long, default_value_t = 2)]
+    reps: usize,
 }
 
 /// Arguments of `bench policy`.
@@ -90,12 +94,13 @@ fn rollouts(a: RolloutsArgs) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     anyhow::ensure!(threads > 0, "--threads must be > 0");
     anyhow::ensure!(a.batch > 0, "--batch must be > 0");
-    let episodes = a.episodes.unwrap_or(2 * threads * a.batch);
+    let episodes = a.episodes.unwrap_or(threads * a.batch);
     anyhow::ensure!(episodes > 0, "--episodes must be > 0");
     let cfg = vqbet::Params::preset(&a.preset)?.check()?;
     let strong = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 0))?;
     let weak = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 1))?;
-    let r = eval::rollout_bench::bench_rollouts(&strong, &weak, episodes, a.batch, threads)?;
+    let r =
+        eval::rollout_bench::bench_rollouts(&strong, &weak, episodes, a.batch, threads, a.reps)?;
     crate::io::print_json(&r)
 }
 

@@ -25,8 +25,15 @@ fn batched_decision(c: &mut Criterion) {
                 for (p, half) in [(&mut strong, 0), (&mut weak, batch)] {
                     p.prepare_batch(black_box(&windows), 1.0).unwrap();
                     for k in 0..batch {
-                        p.draw_prepared(&windows, k, 20, 1.0, &mut rngs[half + k], &mut out[half + k])
-                            .unwrap();
+                        p.draw_prepared(
+                            &windows,
+                            k,
+                            20,
+                            1.0,
+                            &mut rngs[half + k],
+                            &mut out[half + k],
+                        )
+                        .unwrap();
                     }
                 }
             })

@@ -221,7 +221,8 @@ fn worker<P: ChunkPolicy>(
         }
         for &t in &temps {
             let deciding = |s: &Slot| {
-                s.run.needs_decision() && ctx.jobs[s.job].rollout.temperature.to_bits() == t.to_bits()
+                s.run.needs_decision()
+                    && ctx.jobs[s.job].rollout.temperature.to_bits() == t.to_bits()
             };
             group.clear();
             group.extend((0..slots.len()).filter(|&i| deciding(&slots[i])));
@@ -237,7 +238,8 @@ fn worker<P: ChunkPolicy>(
             });
             batch_draw(weak, &mut slots, &group, &mut windows, t, ctx, true)?;
             for s in slots.iter_mut().filter(|s| deciding(s)) {
-                s.run.decide(s.selector.as_mut(), &s.strong, &s.weak, None)?;
+                s.run
+                    .decide(s.selector.as_mut(), &s.strong, &s.weak, None)?;
             }
         }
         // Every episode steps; finished ones leave.

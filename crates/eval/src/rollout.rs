@@ -244,9 +244,8 @@ impl EpisodeRun {
         let ph = self.plan.len();
         let cands = Chunks::new(&strong.chunks, strong.n, ph)
             .map_err(|e| EvalError::Config(e.to_string()))?;
-        let weak_chunks =
-            Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)
-                .map_err(|e| EvalError::Config(e.to_string()))?;
+        let weak_chunks = Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)
+            .map_err(|e| EvalError::Config(e.to_string()))?;
         let prior = (self.have_prior && !self.prior.is_empty()).then_some(&self.prior[..]);
         let d = selector
             .decide(&Input::new(cands, weak_chunks, prior), &mut self.losses)

@@ -36,20 +36,24 @@ pub struct RolloutBench {
     pub speedup: f64,
     /// Whether both runs produced the same records (they must).
     pub records_identical: bool,
+    /// Alternating repetitions of each run; the figures are the fastest of each (robust on a shared
+    /// machine).
+    pub reps: usize,
 }
 
-/// Runs `episodes` episodes of the benchmark workload on `threads` threads at batch 1, then at
-/// `batch`, and reports both throughputs.
+/// Runs `episodes` episodes of the benchmark workload on `threads` threads at batch 1 and at `batch`,
+/// alternating, `reps` times each, and reports the fastest run of each.
 pub fn bench_rollouts<P: ChunkPolicy + Sync>(
     strong: &P,
     weak: &P,
     episodes: usize,
     batch: usize,
     threads: usize,
+    reps: usize,
 ) -> Result<RolloutBench> {
-    if episodes == 0 || threads == 0 {
+    if episodes == 0 || threads == 0 || reps == 0 {
         return Err(EvalError::Config(
-            "episodes and threads must be >= 1".into(),
+            "episodes, threads and reps must be >= 1".into(),
         ));
     }
     Lockstep { batch }.check()?;
@@ -92,8 +96,16 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
             Ok::<_, EvalError>((t0.elapsed().as_secs_f64(), r))
         })
     };
-    let (t1, r1) = timed(1)?;
-    let (tb, rb) = timed(batch)?;
+    let (mut t1, mut tb) = (f64::INFINITY, f64::INFINITY);
+    let (mut r1, mut rb) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let (t, r) = timed(1)?;
+        t1 = t1.min(t);
+        r1 = r;
+        let (t, r) = timed(batch)?;
+        tb = tb.min(t);
+        rb = r;
+    }
     let steps: usize = rb.iter().map(|r| r.steps).sum();
     let decisions: usize = rb.iter().map(|r| r.decisions).sum();
     let x = steps as f64 / tb;
@@ -107,5 +119,6 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
         batch1_episode_steps_per_s: x1,
         speedup: x / x1,
         records_identical: r1 == rb,
+        reps,
     })
 }

@@ -17,9 +17,9 @@ use pusht_sim::EnvParams;
 
 use crate::error::{EvalError, Result};
 use crate::grid::{Grid, RunConfig, SelectorSpec, Shard, WorkUnit};
+use crate::lockstep::{Job, Lockstep, run_jobs};
 use crate::policy::ChunkPolicy;
 use crate::results::{EpisodeResult, UnitRecord};
-use crate::lockstep::{Job, Lockstep, run_jobs};
 use crate::rollout::RolloutParams;
 use crate::store::Store;
 

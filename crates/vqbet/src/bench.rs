@@ -129,7 +129,12 @@ pub fn batched_strong_weak_times(
     let obs = obs_windows(batch);
     let mut out: Vec<(Samples, Samples)> = vec![Default::default(); batch];
     let mut rngs: Vec<(ChaCha8Rng, ChaCha8Rng)> = (0..batch as u64)
-        .map(|b| (ChaCha8Rng::seed_from_u64(2 * b), ChaCha8Rng::seed_from_u64(2 * b + 1)))
+        .map(|b| {
+            (
+                ChaCha8Rng::seed_from_u64(2 * b),
+                ChaCha8Rng::seed_from_u64(2 * b + 1),
+            )
+        })
         .collect();
     let mut one = || -> Result<()> {
         strong.prepare(&obs, 1.0)?;

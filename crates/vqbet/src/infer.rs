@@ -7,8 +7,8 @@
 //! * only the last token of each window reaches the heads, so the last block's attention output
 //!   projection, MLP, `ln_f` and `lm_head` run on that token only (causal attention: earlier tokens'
 //!   outputs do not feed it), saving ~17 % of the `cpu` model's FLOPs;
-//! * GELU uses a rational `tanh` ([`tanh_fast`], within 3e-7 of `f32::tanh`) that vectorises: libm's
-//!   `tanh` on the `4 n_embd` MLP activations cost more than all the matrix products;
+//! * GELU, LayerNorm and the attention core run inside pulp's SIMD dispatch, so their loops vectorise
+//!   at the CPU's full width (same operations, same bits as the training layers);
 //! * activations live in a few buffers reused by every block (no per-block training cache), so they
 //!   stay in cache.
 
@@ -50,18 +50,72 @@ fn linear(l: &Linear, p: &[f32], x: &[f32], y: &mut [f32], rows: usize) {
     );
 }
 
-fn layer_norm(ln: &LayerNorm, p: &[f32], x: &[f32], y: &mut [f32], c: &mut Scr, rows: usize) {
+fn layer_norm(ln: &LayerNorm, p: &[f32], x: &[f32], y: &mut [f32], c: &mut Scr<'_>, rows: usize) {
     let d = ln.dim;
     ensure_len(c.xhat, rows * d);
     ensure_len(c.rstd, rows);
-    ln.forward(
+    struct Op<'a> {
+        ln: &'a LayerNorm,
+        p: &'a [f32],
+        x: &'a [f32],
+        y: &'a mut [f32],
+        xhat: &'a mut [f32],
+        rstd: &'a mut [f32],
+        rows: usize,
+    }
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _simd: S) {
+            let Op {
+                ln,
+                p,
+                x,
+                y,
+                xhat,
+                rstd,
+                rows,
+            } = self;
+            ln.forward(p, x, y, xhat, rstd, rows);
+        }
+    }
+    Arch::new().dispatch(Op {
+        ln,
         p,
-        &x[..rows * d],
-        &mut y[..rows * d],
-        &mut c.xhat[..],
-        &mut c.rstd[..],
+        x: &x[..rows * d],
+        y: &mut y[..rows * d],
+        xhat: &mut c.xhat[..],
+        rstd: &mut c.rstd[..],
         rows,
+    });
+}
+
+/// The attention core (plain loops over 5 tokens) compiled for the CPU's SIMD width.
+fn attention(
+    attn: &crate::layers::CausalSelfAttention,
+    qkv: &[f32],
+    y: &mut [f32],
+    probs: &mut [f32],
+    seqs: usize,
+    t: usize,
+) {
+    struct Op<'a>(
+        &'a crate::layers::CausalSelfAttention,
+        &'a [f32],
+        &'a mut [f32],
+        &'a mut [f32],
+        usize,
+        usize,
     );
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _simd: S) {
+            let Op(a, qkv, y, probs, seqs, t) = self;
+            a.core_forward(qkv, y, probs, None, seqs, t);
+        }
+    }
+    Arch::new().dispatch(Op(attn, qkv, y, probs, seqs, t));
 }
 
 struct Scr<'a> {
@@ -109,11 +163,11 @@ pub fn gpt_last_tokens(gpt: &Gpt, p: &[f32], x: &[f32], seqs: usize, t: usize, c
         layer_norm(&b.ln_1, p, h, ln, &mut scr, rows);
         linear(&b.attn.c_attn, p, ln, qkv, rows);
         ensure_len(probs, seqs * b.attn.n_head * t * t);
-        b.attn.core_forward(
+        attention(
+            &b.attn,
             &qkv[..rows * 3 * d],
             &mut att[..rows * d],
             probs,
-            None,
             seqs,
             t,
         );
@@ -173,45 +227,16 @@ pub fn mlp_forward(
     }
 }
 
-/// `tanh` as a ratio of odd and even polynomials on `[-7.9, 7.9]` (clamped outside, where `tanh` is
-/// 1 to `f32` precision); coefficients of Eigen's `ptanh_float`. Plain `+ * /` in a fixed order, so the
-/// value of an element does not depend on its neighbours or on vectorisation.
-#[inline(always)]
-pub fn tanh_fast(x: f32) -> f32 {
-    const A: [f32; 7] = [
-        4.893_524_6e-3,
-        6.372_619_3e-4,
-        1.485_722_4e-5,
-        5.122_297e-8,
-        -8.604_672e-11,
-        2.000_188e-13,
-        -2.760_768_5e-16,
-    ];
-    const B: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347_1e-4, 1.198_258_4e-6];
-    let x = x.clamp(-7.905_311, 7.905_311);
-    let x2 = x * x;
-    let mut p = A[6];
-    for a in A[..6].iter().rev() {
-        p = x2 * p + a;
-    }
-    let p = x * p;
-    let q = ((x2 * B[3] + B[2]) * x2 + B[1]) * x2 + B[0];
-    p / q
-}
-
-/// `y = 0.5 x (1 + tanh(sqrt(2/pi) (x + 0.044715 x^3)))` with [`tanh_fast`], vectorised.
+/// [`gelu_forward`](crate::layers::gelu::gelu_forward) for `f32`, compiled inside a SIMD-dispatched
+/// function: the same operations (so the same bits), at the CPU's full vector width instead of the
+/// baseline SSE2 a plain loop gets.
 pub fn gelu_fast(x: &[f32], y: &mut [f32]) {
     struct Op<'a>(&'a [f32], &'a mut [f32]);
     impl WithSimd for Op<'_> {
         type Output = ();
         #[inline(always)]
         fn with_simd<S: Simd>(self, _simd: S) {
-            const C: f32 = 0.797_884_6; // sqrt(2 / pi)
-            const A: f32 = 0.044_715;
-            for (o, &v) in self.1.iter_mut().zip(self.0) {
-                let t = tanh_fast(C * (v + A * v * v * v));
-                *o = 0.5 * v * (1.0 + t);
-            }
+            crate::layers::gelu::gelu_forward(self.0, self.1);
         }
     }
     assert_eq!(x.len(), y.len());
@@ -223,19 +248,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fast_tanh_and_gelu_match_libm() {
+    fn dispatched_gelu_gives_the_bits_of_the_training_gelu() {
         let xs: Vec<f32> = (-40_000..=40_000).map(|i| i as f32 * 2.5e-4).collect();
-        for &x in &xs {
-            assert!((tanh_fast(x) - x.tanh()).abs() <= 3e-7, "tanh({x})");
-        }
-        assert_eq!(tanh_fast(100.0), 1.0);
-        assert_eq!(tanh_fast(-100.0), -1.0);
         let mut got = vec![0.0f32; xs.len()];
         let mut want = vec![0.0f32; xs.len()];
         gelu_fast(&xs, &mut got);
         crate::layers::gelu::gelu_forward(&xs, &mut want);
         for ((g, w), x) in got.iter().zip(&want).zip(&xs) {
-            assert!((g - w).abs() <= 1e-6 * w.abs().max(1.0), "gelu({x}): {g} vs {w}");
+            assert_eq!(g.to_bits(), w.to_bits(), "gelu({x}): {g} vs {w}");
         }
         // An element's value does not depend on the slice it is computed in (vector body vs tail).
         let mut one = [0.0f32];

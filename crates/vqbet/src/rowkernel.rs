@@ -233,7 +233,14 @@ mod tests {
     #[test]
     fn matches_the_scalar_fma_chain_bit_for_bit_for_every_shape() {
         // Widths around the panel (16 with AVX2) and tail sizes; row counts around the block of 6.
-        for &(din, dout) in &[(20, 128), (128, 384), (7, 33), (16, 5), (3, 120), (130, 320)] {
+        for &(din, dout) in &[
+            (20, 128),
+            (128, 384),
+            (7, 33),
+            (16, 5),
+            (3, 120),
+            (130, 320),
+        ] {
             for rows in [1, 2, 5, 6, 7, 13, 25] {
                 let x = data(rows * din, 1);
                 let w = data(din * dout, 2);
@@ -243,7 +250,10 @@ mod tests {
                     let mut want = vec![0.0; rows * dout];
                     linear_rows(&x, &w, bias, &mut got, rows, din, dout);
                     linear_rows_reference(&x, &w, bias, &mut want, rows, din, dout);
-                    let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                    let same = got
+                        .iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(same, "din {din} dout {dout} rows {rows}");
                 }
             }

@@ -190,8 +190,14 @@ fn a_window_draws_the_same_bits_whatever_shares_its_batch() {
         assert_eq!(one[0], batched[b], "window {b}");
         // `sample` on one window with the same generator gives the same bits too.
         let mut s = Samples::default();
-        p.sample(&obs[b..b + 1], 7, 0.8, &mut ChaCha8Rng::seed_from_u64(ids[b]), &mut s)
-            .unwrap();
+        p.sample(
+            &obs[b..b + 1],
+            7,
+            0.8,
+            &mut ChaCha8Rng::seed_from_u64(ids[b]),
+            &mut s,
+        )
+        .unwrap();
         assert_eq!(s, batched[b]);
     }
     // Reversed batch order.

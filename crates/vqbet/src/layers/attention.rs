@@ -49,6 +49,7 @@ impl CausalSelfAttention {
 
     /// Attention core: `qkv [seqs*t, 3 dim] -> y [seqs*t, dim]`, saving `probs [seqs, n_head, t, t]`
     /// (zeros above the diagonal). `mask`, if given, multiplies the probabilities (attention dropout).
+    #[inline(always)] // so that inference can compile it inside a SIMD-dispatched function
     pub fn core_forward<T: Float>(
         &self,
         qkv: &[T],

@@ -10,6 +10,7 @@ const C: f64 = 0.797_884_560_802_865_4; // sqrt(2 / pi)
 const A: f64 = 0.044_715;
 
 /// `y = gelu(x)`.
+#[inline(always)] // so that inference can compile it inside a SIMD-dispatched function
 pub fn gelu_forward<T: Float>(x: &[T], y: &mut [T]) {
     let (c, a, half) = (T::from_f64(C), T::from_f64(A), T::from_f64(0.5));
     for (o, &v) in y.iter_mut().zip(x) {

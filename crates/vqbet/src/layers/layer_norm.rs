@@ -36,6 +36,7 @@ impl LayerNorm {
     }
 
     /// `y = xhat * gamma + beta`; saves `xhat` (`rows x dim`) and `rstd` (`rows`).
+    #[inline(always)] // so that inference can compile it inside a SIMD-dispatched function
     pub fn forward<T: Float>(
         &self,
         p: &[T],
