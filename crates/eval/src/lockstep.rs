@@ -29,8 +29,9 @@ use crate::results::EpisodeResult;
 use crate::rollout::{EpisodeRun, RolloutParams};
 use crate::sweep::build_selector;
 
-/// Episodes per worker batch by default: the best of 8 / 16 / 32 / 64 on 2 cores (`cpu` preset,
-/// `cargo xtask bench rollouts`, see the crate README).
+/// Episodes per worker batch by default. On 2 cores (`cpu` preset, `cargo xtask bench rollouts
+/// --threads 2`) batches of 8 / 16 / 32 gave 8100 / 8550 / 8430 episode-steps/s (16 and 32 equal within
+/// the noise of the shared machine; 32 leaves room for larger models). Results do not depend on it.
 pub const DEFAULT_BATCH: usize = 32;
 
 /// How many episodes each worker advances together.
