@@ -50,7 +50,11 @@ fn tvd_series(
         .filter_map(|s| s.mean_tvd.map(|t| (s.config.noise, t)))
         .collect();
     points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    (!points.is_empty()).then_some(Series { label, points })
+    (!points.is_empty()).then_some(Series {
+        label,
+        points,
+        band: Vec::new(),
+    })
 }
 
 /// Builds tables, claims and figures (written under `fig_dir`) from `sums`; `bins` is the resolution of
@@ -141,7 +145,11 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
                     "tv-bid" | "sw-bid" => format!("{family} (best config)"),
                     f => f.to_string(),
                 };
-                series.push(Series { label, points });
+                series.push(Series {
+                    label,
+                    points,
+                    band: Vec::new(),
+                });
             }
         }
         if series.is_empty() {

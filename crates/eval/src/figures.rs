@@ -43,6 +43,8 @@ pub struct Series {
     pub label: String,
     /// Points, in x order.
     pub points: Vec<(f64, f64)>,
+    /// An interval band `(low, high)` per point (e.g. a 95 % CI), drawn shaded; empty for none.
+    pub band: Vec<(f64, f64)>,
 }
 
 /// A line chart with markers, one colour per series.
@@ -127,9 +129,20 @@ impl LineChart {
     ) -> std::result::Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
-        let pts = self.series.iter().flat_map(|s| s.points.iter());
+        let band_pts = self.series.iter().flat_map(|s| {
+            s.points
+                .iter()
+                .zip(&s.band)
+                .flat_map(|(&(x, _), &(lo, hi))| [(x, lo), (x, hi)])
+        });
+        let pts: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .chain(band_pts)
+            .collect();
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
+        for &(x, y) in pts.iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
             x0 = x0.min(x);
             x1 = x1.max(x);
             y0 = y0.min(y);
@@ -161,6 +174,30 @@ impl LineChart {
                 .copied()
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
+            // The band: upper edge left to right, lower edge back, as one shaded polygon.
+            let band: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .zip(&s.band)
+                .filter(|((x, _), (lo, hi))| x.is_finite() && lo.is_finite() && hi.is_finite())
+                .map(|(&(x, _), &(_, hi))| (x, hi))
+                .collect();
+            if band.len() >= 2 {
+                let lower = s
+                    .points
+                    .iter()
+                    .zip(&s.band)
+                    .filter(|((x, _), (lo, hi))| x.is_finite() && lo.is_finite() && hi.is_finite())
+                    .map(|(&(x, _), &(lo, _))| (x, lo))
+                    .rev();
+                let poly: Vec<(f64, f64)> = band.into_iter().chain(lower).collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        poly,
+                        colour.mix(0.15).filled(),
+                    )))
+                    .map_err(err)?;
+            }
             chart
                 .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
                 .map_err(err)?
@@ -200,10 +237,12 @@ mod tests {
                 Series {
                     label: "b = 5".into(),
                     points: vec![(0.0, 0.3), (1.0, 0.4), (1.5, 0.5)],
+                    band: vec![(0.25, 0.35), (0.35, 0.45), (0.45, 0.55)],
                 },
                 Series {
                     label: "b = 12".into(),
                     points: vec![(0.0, 0.6), (1.0, 0.7), (1.5, 0.75)],
+                    band: Vec::new(),
                 },
             ],
         };

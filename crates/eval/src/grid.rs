@@ -50,6 +50,11 @@ pub enum SelectorSpec {
         /// Window length CQ.
         window: usize,
     },
+    /// ACT-style temporal ensembling of the last PH chunks' predictions for the current step (AH = 1;
+    /// `bid::TemporalEnsemble`, m = 0.01). A baseline the paper omits (issue 12).
+    TemporalEnsemble,
+    /// bid_lerobot's EMA sampler (`bid::Ema`, β = 0.25). A baseline the paper omits (issue 12).
+    Ema,
 }
 
 impl SelectorSpec {
@@ -63,6 +68,8 @@ impl SelectorSpec {
             Self::BidReference => "bid-reference",
             Self::TvBid { .. } => "tv-bid",
             Self::SwBid { .. } => "sw-bid",
+            Self::TemporalEnsemble => "temporal-ensemble",
+            Self::Ema => "ema",
         }
     }
 
@@ -77,7 +84,10 @@ impl SelectorSpec {
 
     /// Whether the selector needs the weak policy's samples.
     pub fn needs_weak(&self) -> bool {
-        !matches!(self, Self::Random | Self::Coherence)
+        !matches!(
+            self,
+            Self::Random | Self::Coherence | Self::TemporalEnsemble | Self::Ema
+        )
     }
 }
 

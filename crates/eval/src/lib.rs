@@ -19,6 +19,7 @@ pub mod paper;
 pub mod pipeline;
 pub mod policy;
 pub mod protocol;
+pub mod protocol_report;
 pub mod report;
 pub mod results;
 pub mod rng;
