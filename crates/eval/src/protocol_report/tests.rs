@@ -1,0 +1,332 @@
+//! Tests of the protocol report on small synthetic tuning and test stores.
+
+use super::*;
+use crate::grid::WorkUnit;
+use crate::protocol::ProtocolParams;
+use crate::results::EpisodeResult;
+
+fn protocol() -> Protocol {
+    // Tuning 3 × 50 from 200000, test 3 × 200 from 100000 (issue 12's layout).
+    ProtocolParams::default().check().unwrap()
+}
+
+/// The `n` episodes of seed `seed` from `stage`'s start states; episode i succeeds iff `win(i)`.
+fn rec(
+    stage: Stage,
+    ah: usize,
+    noise: f64,
+    selector: SelectorSpec,
+    seed: u64,
+    n: usize,
+    win: impl Fn(usize) -> bool,
+) -> UnitRecord {
+    let unit = WorkUnit {
+        config: RunConfig {
+            ah,
+            noise,
+            selector,
+        },
+        seed,
+        first_episode: 0,
+        episodes: n,
+    };
+    let p = protocol();
+    UnitRecord {
+        key: unit.key(),
+        unit,
+        episodes: (0..n)
+            .map(|i| EpisodeResult {
+                episode: i,
+                env_seed: p.env_seed(stage, seed, i as u64).unwrap(),
+                success: win(i),
+                steps: 100,
+                max_coverage: 0.5,
+                final_coverage: 0.5,
+                decisions: 100,
+                mean_tvd: None,
+                mean_sigma: None,
+                mean_latent_diff: None,
+            })
+            .collect(),
+    }
+}
+
+/// Three seeds of `stage` (50 tuning or 200 test episodes each).
+fn seeds(
+    stage: Stage,
+    ah: usize,
+    noise: f64,
+    spec: SelectorSpec,
+    win: impl Fn(u64, usize) -> bool,
+) -> Vec<UnitRecord> {
+    let n = if stage == Stage::Tuning { 50 } else { 200 };
+    (0..3)
+        .map(|k| rec(stage, ah, noise, spec, k, n, |i| win(k, i)))
+        .collect()
+}
+
+fn tv(s: f64, bins: usize) -> SelectorSpec {
+    SelectorSpec::TvBid { s, bins }
+}
+
+fn params() -> ReportParams {
+    ReportParams {
+        bootstrap_resamples: 500,
+        paired: PairedParams {
+            resamples: 2000,
+            ..Default::default()
+        },
+    }
+}
+
+/// Tuning: tv(2,8) best on average (30, 30 of 50) over tv(1,12) (40, 10), though tv(1,12) has the
+/// best single cell. Test: tv(0.5,5) beats both (must not be picked: it was never tuned), tv(2,8)
+/// succeeds on 120 of 200 in seed 0, 110 in seeds 1–2, at both η.
+fn tuned_fixture() -> (Vec<UnitRecord>, Vec<UnitRecord>) {
+    let mut tuning = Vec::new();
+    for (noise, a, b) in [(0.0, 30, 40), (1.0, 30, 10)] {
+        tuning.extend(seeds(Stage::Tuning, 1, noise, tv(2.0, 8), |_, i| i < a));
+        tuning.extend(seeds(Stage::Tuning, 1, noise, tv(1.0, 12), |_, i| i < b));
+    }
+    let mut test = Vec::new();
+    for noise in [0.0, 1.0] {
+        test.extend(seeds(
+            Stage::Test,
+            1,
+            noise,
+            SelectorSpec::Random,
+            |_, i| i < 80,
+        ));
+        test.extend(seeds(
+            Stage::Test,
+            1,
+            noise,
+            SelectorSpec::BidReference,
+            |_, i| i < 100,
+        ));
+        test.extend(seeds(Stage::Test, 1, noise, tv(2.0, 8), |k, i| {
+            i < if k == 0 { 120 } else { 110 }
+        }));
+        test.extend(seeds(Stage::Test, 1, noise, tv(1.0, 12), |_, i| i < 90));
+        test.extend(seeds(Stage::Test, 1, noise, tv(0.5, 5), |_, i| i < 190));
+        test.extend(seeds(Stage::Test, 1, noise, SelectorSpec::Ema, |_, i| {
+            i < 70
+        }));
+    }
+    (tuning, test)
+}
+
+fn line<'a>(r: &'a ProtocolReport, label: &str) -> Option<&'a Table1Line> {
+    r.table1.iter().find(|l| l.label == label)
+}
+
+#[test]
+fn tuned_configuration_is_chosen_on_tuning_and_reported_on_test() {
+    let (tuning, test) = tuned_fixture();
+    let r = build(&tuning, &test, &protocol(), &params()).unwrap();
+    assert_eq!(r.selections.len(), 1);
+    assert_eq!(r.selections[0].spec, tv(2.0, 8));
+    let tuned = line(&r, "TV-BID (tuned)").unwrap();
+    for c in &tuned.cells {
+        let s = c.ours.as_ref().unwrap();
+        assert_eq!(s.config.selector, tv(2.0, 8));
+        assert_eq!(s.episodes, 600);
+        assert_eq!(s.success_per_seed, vec![60.0, 55.0, 55.0]);
+        // numpy: np.mean([60, 55, 55]) = 56.666…, np.std([60, 55, 55], ddof=1) = 2.886751345948129
+        assert!((s.success_mean - 170.0 / 3.0).abs() < 1e-12);
+        assert!((s.success_std - 2.886751345948129).abs() < 1e-12);
+        assert!(s.success_ci.0 < s.success_mean && s.success_mean < s.success_ci.1);
+    }
+    let fixed = line(&r, "TV-BID (paper's s = 1, b = 12, fixed)").unwrap();
+    assert_eq!(
+        fixed.cells[1].ours.as_ref().unwrap().config.selector,
+        PAPER_TV_BID
+    );
+    // Baselines present in the test records get rows; absent ones do not.
+    assert!(line(&r, "EMA sampler (bid_lerobot, β = 0.25)").is_some());
+    assert!(line(&r, "Temporal ensembling (ACT, m = 0.01)").is_none());
+    assert!(line(&r, "Coherence only").is_none());
+    assert!(line(&r, "SW-BID (tuned)").is_none());
+    assert_eq!(r.test_episodes_per_cell, (600, 600));
+    let md = r.table1_markdown();
+    assert!(md.contains("ddof = 1") && md.contains("(s=2 b=8)"), "{md}");
+    assert!(
+        r.selections_markdown()
+            .contains("runner-up tv-bid(s=1,b=12)")
+    );
+    // The grid-sensitivity table is the per-cell best on tuning episodes: tv(1,12) at η = 0 (80 %).
+    let g = &r.grid_sensitivity;
+    let best0 = g
+        .iter()
+        .find(|l| l.label.starts_with("TVD-BID"))
+        .unwrap()
+        .cells[0]
+        .ours
+        .as_ref()
+        .unwrap();
+    assert_eq!(
+        (best0.config.selector, best0.success_mean),
+        (tv(1.0, 12), 80.0)
+    );
+    assert!(
+        r.grid_sensitivity_markdown()
+            .contains("selected and measured on tuning episodes")
+    );
+    // The report round-trips through JSON (tables.json).
+    let json = serde_json::to_string(&r).unwrap();
+    let back: ProtocolReport = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.selections, r.selections);
+}
+
+#[test]
+fn swapped_or_incomplete_stores_are_errors() {
+    let (tuning, test) = tuned_fixture();
+    let e = build(&test, &tuning, &protocol(), &params()).unwrap_err();
+    assert!(e.to_string().contains("start state"), "{e}");
+    // A tuned configuration that was never run on the test start states.
+    let no_tuned: Vec<UnitRecord> = test
+        .iter()
+        .filter(|r| r.unit.config.selector != tv(2.0, 8))
+        .cloned()
+        .collect();
+    let e = build(&tuning, &no_tuned, &protocol(), &params()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("tv-bid(s=2,b=8) at AH = 1 has no test episodes"),
+        "{e}"
+    );
+}
+
+#[test]
+fn paired_claims_hold_contradict_or_detect_nothing() {
+    let sw = SelectorSpec::SwBid {
+        s: 1.0,
+        bins: 12,
+        window: 4,
+    };
+    let mut tuning = Vec::new();
+    tuning.extend(seeds(Stage::Tuning, 1, 1.0, tv(2.0, 8), |_, i| i < 25));
+    tuning.extend(seeds(Stage::Tuning, 1, 1.0, sw, |_, i| i < 25));
+    // Per seed of 200: official BID wins 0..100; TV-BID 0..130 (30 more, none fewer); the paper-mix
+    // BID 0..160 (30 more than TV-BID); SW-BID 20..120 (20 discordant each way with official BID).
+    let mut test = Vec::new();
+    test.extend(seeds(
+        Stage::Test,
+        1,
+        1.0,
+        SelectorSpec::BidReference,
+        |_, i| i < 100,
+    ));
+    test.extend(seeds(Stage::Test, 1, 1.0, tv(2.0, 8), |_, i| i < 130));
+    test.extend(seeds(Stage::Test, 1, 1.0, SelectorSpec::Bid, |_, i| {
+        i < 160
+    }));
+    test.extend(seeds(Stage::Test, 1, 1.0, sw, |_, i| {
+        (20..120).contains(&i)
+    }));
+    let r = build(&tuning, &test, &protocol(), &params()).unwrap();
+    let claim = |s: &str| r.claims.iter().find(|c| c.statement == s).unwrap();
+    let holds =
+        claim("Closed loop (AH = 1): TV-BID (tuned) beats BID (official) under noise (η > 0)");
+    assert_eq!(holds.verdict, "holds");
+    let p = holds.cells[0].comparison.as_ref().unwrap();
+    assert_eq!((p.pairs, p.a_only, p.b_only), (600, 90, 0));
+    assert!((p.diff_pp - 15.0).abs() < 1e-9);
+    // scipy: stats.binomtest(0, 90, 0.5).pvalue = 2 · 0.5**90 = 1.6155871338926322e-27
+    assert!(
+        (p.mcnemar_p / 1.6155871338926322e-27 - 1.0).abs() < 1e-9,
+        "{}",
+        p.mcnemar_p
+    );
+    let contra =
+        claim("Closed loop (AH = 1): TV-BID (tuned) beats BID (paper mix) under noise (η > 0)");
+    assert_eq!(contra.verdict, "contradicted");
+    assert_eq!(
+        contra.cells[0].comparison.as_ref().unwrap().verdict,
+        PairedVerdict::Contradicted
+    );
+    let none =
+        claim("Closed loop (AH = 1): SW-BID (tuned) beats BID (official) under noise (η > 0)");
+    assert_eq!(none.verdict, "no difference detected");
+    let n = none.cells[0].comparison.as_ref().unwrap();
+    assert_eq!((n.a_only, n.b_only, n.mcnemar_p), (60, 60, 1.0));
+    let PairedVerdict::NoDifferenceDetected { mde_pp: Some(mde) } = n.verdict else {
+        panic!("{:?}", n.verdict)
+    };
+    // 120 discordant of 600 (ψ = 0.2), as in paired::tests: 5.105 points.
+    assert!((mde - 5.10492762831693).abs() < 1e-6, "{mde}");
+    // The paper's fixed configuration was not run on the test states: not run, not an error.
+    let fixed = claim(
+        "Closed loop (AH = 1): TV-BID (s = 1, b = 12) beats BID (official) under noise (η > 0)",
+    );
+    assert_eq!(fixed.verdict, "not run");
+    let md = r.claims_markdown();
+    assert!(
+        md.contains("| holds |") && md.contains("| contradicted |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("no difference detected") && md.contains("| 5.1 |"),
+        "{md}"
+    );
+}
+
+#[test]
+fn overall_verdicts_combine_cells() {
+    let cell = |verdict| ClaimCell {
+        ah: 1,
+        noise: 1.0,
+        a: RunConfig {
+            ah: 1,
+            noise: 1.0,
+            selector: SelectorSpec::Random,
+        },
+        b: RunConfig {
+            ah: 1,
+            noise: 1.0,
+            selector: SelectorSpec::Bid,
+        },
+        comparison: Some(PairedComparison {
+            pairs: 10,
+            seeds: 1,
+            success_a: 0.0,
+            success_b: 0.0,
+            a_only: 0,
+            b_only: 0,
+            diff_pp: 0.0,
+            ci_pp: (0.0, 0.0),
+            mcnemar_p: 1.0,
+            mde_pp: None,
+            verdict,
+        }),
+    };
+    let (h, c, n) = (
+        PairedVerdict::Holds,
+        PairedVerdict::Contradicted,
+        PairedVerdict::NoDifferenceDetected { mde_pp: None },
+    );
+    assert_eq!(overall(&[cell(h), cell(h)], false), "holds");
+    assert_eq!(overall(&[cell(h), cell(n)], false), "mixed");
+    assert_eq!(overall(&[cell(h), cell(h), cell(n)], true), "holds");
+    assert_eq!(overall(&[cell(h), cell(h), cell(c)], true), "mixed");
+    assert_eq!(overall(&[cell(c), cell(c)], false), "contradicted");
+    assert_eq!(
+        overall(&[cell(n), cell(n)], false),
+        "no difference detected"
+    );
+    assert_eq!(overall(&[], false), "not run");
+}
+
+#[test]
+fn success_vs_noise_figure_has_bands_for_the_tuned_rows() {
+    let (tuning, test) = tuned_fixture();
+    let r = build(&tuning, &test, &protocol(), &params()).unwrap();
+    let dir = std::env::temp_dir().join(format!("eval-protocol-fig-{}", std::process::id()));
+    let out = success_vs_noise_figures(&r, &test, &dir, 200).unwrap();
+    assert_eq!(out.len(), 1);
+    let svg = std::fs::read_to_string(&out[0].svg).unwrap();
+    assert!(svg.contains("TV-BID (tuned: tv-bid(s=2,b=8))") && svg.contains("vanilla"));
+    assert!(svg.contains("<polygon"), "no CI band drawn");
+    assert!(out[0].png.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
