@@ -97,7 +97,7 @@ impl ProtocolReport {
                         };
                         writeln!(
                             out,
-                            " {:.1} | {:.1} | {:+.1} [{:+.1}, {:+.1}] | {} / {} | {:.3} | {} | {} |",
+                            " {:.1} | {:.1} | {:+.1} [{:+.1}, {:+.1}] | {} / {} | {} | {} | {} |",
                             p.success_a,
                             p.success_b,
                             p.diff_pp,
@@ -105,7 +105,7 @@ impl ProtocolReport {
                             p.ci_pp.1,
                             p.a_only,
                             p.b_only,
-                            p.mcnemar_p,
+                            fmt_p(p.mcnemar_p),
                             p.verdict.as_str(),
                             mde
                         )
@@ -116,5 +116,14 @@ impl ProtocolReport {
             }
         }
         out
+    }
+}
+
+/// A p-value for a table: three decimals, or scientific notation below 0.001.
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
     }
 }

@@ -269,6 +269,11 @@ fn paired_claims_hold_contradict_or_detect_nothing() {
         md.contains("no difference detected") && md.contains("| 5.1 |"),
         "{md}"
     );
+    // McNemar p in scientific notation when tiny (2 · 0.5^90), three decimals otherwise.
+    assert!(
+        md.contains("| 90 / 0 | 1.6e-27 |") && md.contains("| 60 / 60 | 1.000 |"),
+        "{md}"
+    );
 }
 
 #[test]
