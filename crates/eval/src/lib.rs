@@ -14,6 +14,7 @@ pub mod figures;
 pub mod grid;
 pub mod media;
 pub mod noise;
+pub mod noise_size;
 pub mod paired;
 pub mod paper;
 pub mod pipeline;
