@@ -120,8 +120,8 @@ fn check_stage(records: &[UnitRecord], protocol: &Protocol, stage: Stage) -> Res
     Ok(())
 }
 
-/// The Table 1 rows at one AH: (label, paper's policy name, spec). `None` specs (an untuned family) are
-/// skipped by the caller.
+/// The Table 1 rows at one AH: (label, paper's policy name, spec). An untuned family gets no row; the
+/// caller drops rows without test episodes.
 fn rows(ah: usize, selections: &[Selection]) -> Vec<(String, Option<&'static str>, SelectorSpec)> {
     let tuned = |family| {
         selections
@@ -168,6 +168,7 @@ fn rows(ah: usize, selections: &[Selection]) -> Vec<(String, Option<&'static str
     out
 }
 
+/// The distinct values of `xs`, ascending by `cmp`.
 fn sorted_dedup<T: Copy>(
     xs: impl Iterator<Item = T>,
     cmp: impl Fn(&T, &T) -> std::cmp::Ordering,
@@ -180,7 +181,8 @@ fn sorted_dedup<T: Copy>(
 
 /// Combines per-cell verdicts: all hold → `holds`; all contradicted → `contradicted`; none detected
 /// anywhere → `no difference detected`; otherwise `mixed`. With `almost_all`, one cell short of all
-/// holding (and none contradicting) still holds (the paper's "almost all noise levels").
+/// holding (and none contradicting) still holds (the paper's "almost all noise levels"). Cells not run
+/// are left out; `not run` when none was run.
 pub fn overall(cells: &[ClaimCell], almost_all: bool) -> String {
     let vs: Vec<PairedVerdict> = cells
         .iter()
