@@ -8,6 +8,19 @@ use crate::selection::Family;
 use crate::tables::table1_markdown;
 
 impl ProtocolReport {
+    /// Every section in report order: selections, Table 1, paired claims, grid sensitivity.
+    pub fn markdown(&self) -> String {
+        format!(
+            "### Configurations chosen on tuning episodes\n\n{}\n### Table 1 (held-out test episodes)\n\n{}\n\
+             ### Paired comparisons of the paper's claims\n\n{}\n### Grid sensitivity (selected on tuning \
+             episodes)\n\n{}",
+            self.selections_markdown(),
+            self.table1_markdown(),
+            self.claims_markdown(),
+            self.grid_sensitivity_markdown()
+        )
+    }
+
     /// The selections as a Markdown list (what was chosen, on what, and the runner-up).
     pub fn selections_markdown(&self) -> String {
         let mut out = String::new();

@@ -172,6 +172,10 @@ fn tuned_configuration_is_chosen_on_tuning_and_reported_on_test() {
         r.grid_sensitivity_markdown()
             .contains("selected and measured on tuning episodes")
     );
+    let all = r.markdown();
+    for part in [md, r.claims_markdown(), r.grid_sensitivity_markdown()] {
+        assert!(all.contains(&part));
+    }
     // The report round-trips through JSON (tables.json).
     let json = serde_json::to_string(&r).unwrap();
     let back: ProtocolReport = serde_json::from_str(&json).unwrap();
