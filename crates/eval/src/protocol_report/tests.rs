@@ -339,3 +339,65 @@ fn success_vs_noise_figure_has_bands_for_the_tuned_rows() {
     assert!(out[0].png.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn open_loop_claims_pair_across_loop_modes_on_the_same_start_states() {
+    let mut tuning = Vec::new();
+    let mut test = Vec::new();
+    for ah in [1, 3] {
+        for noise in [0.0, 1.0] {
+            tuning.extend(seeds(Stage::Tuning, ah, noise, tv(2.0, 8), |_, i| i < 25));
+        }
+    }
+    for noise in [0.0, 1.0] {
+        // Open loop: TV-BID and official BID identical (no discordant start state); closed loop 50 fewer.
+        test.extend(seeds(Stage::Test, 3, noise, tv(2.0, 8), |_, i| i < 150));
+        test.extend(seeds(
+            Stage::Test,
+            3,
+            noise,
+            SelectorSpec::BidReference,
+            |_, i| i < 150,
+        ));
+        test.extend(seeds(Stage::Test, 1, noise, tv(2.0, 8), |_, i| i < 100));
+    }
+    let r = build(&tuning, &test, &protocol(), &params()).unwrap();
+    let loop_mode = r
+        .claims
+        .iter()
+        .find(|c| c.statement.starts_with("Open-loop TV-BID"))
+        .unwrap();
+    assert_eq!(loop_mode.cells.len(), 2);
+    assert_eq!(loop_mode.verdict, "holds");
+    let p = loop_mode.cells[1].comparison.as_ref().unwrap();
+    assert_eq!((p.a_only, p.b_only, p.diff_pp), (150, 0, 25.0));
+    let same = r
+        .claims
+        .iter()
+        .find(|c| {
+            c.statement
+                == "Open loop (AH = 3): TV-BID (tuned) beats BID (official) at every noise level"
+        })
+        .unwrap();
+    assert_eq!(same.cells.len(), 2);
+    assert_eq!(same.verdict, "no difference detected");
+    let n = same.cells[0].comparison.as_ref().unwrap();
+    assert_eq!(
+        (n.a_only, n.b_only, n.diff_pp, n.mcnemar_p),
+        (0, 0, 0.0, 1.0)
+    );
+    // Closed-loop claims cover η > 0 only.
+    let closed = r
+        .claims
+        .iter()
+        .find(|c| {
+            c.statement
+                .starts_with("Closed loop (AH = 1): TV-BID (tuned) beats BID (official)")
+        })
+        .unwrap();
+    assert_eq!(closed.cells.len(), 1);
+    assert_eq!(
+        (closed.cells[0].noise, closed.verdict.as_str()),
+        (1.0, "not run")
+    );
+}
