@@ -16,9 +16,9 @@ pub struct Input<'py, T: Element> {
 impl<'py, T: Element + Copy + for<'a> FromPyObject<'a, 'py> + 'py> Input<'py, T> {
     /// Converts `obj` (numpy array, list, torch CPU tensor, ...) named `name` in errors.
     pub fn new(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Self> {
-        let arr: PyArrayLikeDyn<'py, T, AllowTypeChange> = obj.extract().map_err(|e| {
-            PyValueError::new_err(format!("{name}: not an array of numbers ({e})"))
-        })?;
+        let arr: PyArrayLikeDyn<'py, T, AllowTypeChange> = obj
+            .extract()
+            .map_err(|e| PyValueError::new_err(format!("{name}: not an array of numbers ({e})")))?;
         let shape = arr.shape().to_vec();
         Ok(Self { arr, shape })
     }
@@ -38,9 +38,17 @@ pub fn fmt_shape(shape: &[usize]) -> String {
 }
 
 /// Checks `shape` against a pattern where `None` is any size; the error names `name` and `what`.
-pub fn check_shape(name: &str, shape: &[usize], pattern: &[Option<usize>], what: &str) -> PyResult<()> {
+pub fn check_shape(
+    name: &str,
+    shape: &[usize],
+    pattern: &[Option<usize>],
+    what: &str,
+) -> PyResult<()> {
     let ok = shape.len() == pattern.len()
-        && shape.iter().zip(pattern).all(|(&s, p)| p.is_none_or(|p| p == s));
+        && shape
+            .iter()
+            .zip(pattern)
+            .all(|(&s, p)| p.is_none_or(|p| p == s));
     if ok {
         Ok(())
     } else {

@@ -11,10 +11,10 @@
 use crate::arrays::{Input, check_shape};
 use crate::errors::value_error;
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
-use pyo3::prelude::*;
 use pusht_sim::render::{Scene, render_observation};
 use pusht_sim::{EnvParams, Obs, PushTEnv, ResetOrder, coverage};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
 use rayon::prelude::*;
 
 /// Registers the classes of this module.
@@ -159,7 +159,10 @@ impl PushTCore {
         check_shape("reset_to_state", &s.shape, &[Some(5)], "[5]")?;
         let flat = s.flat();
         let st = [flat[0], flat[1], flat[2], flat[3], flat[4]];
-        let o = self.env.reset_to_state(st, order(legacy)).map_err(value_error)?;
+        let o = self
+            .env
+            .reset_to_state(st, order(legacy))
+            .map_err(value_error)?;
         self.n_contacts = 0;
         self.observe(py, &o)
     }
@@ -253,7 +256,9 @@ impl PushTCore {
         Ok(match self.kind {
             ObsType::EnvStateAgentPos => {
                 let (e, p): (Bound<'py, PyAny>, Bound<'py, PyAny>) = batch.extract()?;
-                (e.get_item(0)?, p.get_item(0)?).into_pyobject(py)?.into_any()
+                (e.get_item(0)?, p.get_item(0)?)
+                    .into_pyobject(py)?
+                    .into_any()
             }
             _ => batch.get_item(0)?,
         })
@@ -284,7 +289,12 @@ impl VecPushTCore {
     /// `num_envs` environments; `threads > 1` steps them on a pool of that many threads.
     #[new]
     #[pyo3(signature = (num_envs, obs_type = "state", max_episode_steps = 300, threads = 1))]
-    fn new(num_envs: usize, obs_type: &str, max_episode_steps: u32, threads: usize) -> PyResult<Self> {
+    fn new(
+        num_envs: usize,
+        obs_type: &str,
+        max_episode_steps: u32,
+        threads: usize,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be >= 1, got 0"));
         }
@@ -327,7 +337,12 @@ impl VecPushTCore {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.envs.len();
         let s = Input::<f64>::new("states", states)?;
-        check_shape("states", &s.shape, &[Some(n), Some(5)], &format!("[{n}, 5]"))?;
+        check_shape(
+            "states",
+            &s.shape,
+            &[Some(n), Some(5)],
+            &format!("[{n}, 5]"),
+        )?;
         let flat = s.flat();
         check_all_finite("states", &flat, 5)?;
         let (mut a, mut b) = (Vec::with_capacity(18 * n), Vec::with_capacity(20 * n));
@@ -360,7 +375,12 @@ impl VecPushTCore {
     )> {
         let n = self.envs.len();
         let a = Input::<f64>::new("actions", actions)?;
-        check_shape("actions", &a.shape, &[Some(n), Some(2)], &format!("[{n}, 2]"))?;
+        check_shape(
+            "actions",
+            &a.shape,
+            &[Some(n), Some(2)],
+            &format!("[{n}, 2]"),
+        )?;
         let acts = a.flat();
         check_all_finite("actions", &acts, 2)?;
         let mask: Option<Vec<bool>> = match reset_mask {
@@ -391,7 +411,12 @@ impl VecPushTCore {
         };
         let rs = match &rs_input {
             Some(i) => {
-                check_shape("reset_states", &i.shape, &[Some(n), Some(5)], &format!("[{n}, 5]"))?;
+                check_shape(
+                    "reset_states",
+                    &i.shape,
+                    &[Some(n), Some(5)],
+                    &format!("[{n}, 5]"),
+                )?;
                 let f = i.flat().into_owned();
                 check_all_finite("reset_states", &f, 5)?;
                 f
@@ -467,7 +492,9 @@ impl VecPushTCore {
     /// The state vectors `[n, 5]` (`[agent_x, agent_y, block_x, block_y, angle mod 2π]`).
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let flat: Vec<f64> = self.envs.iter().flat_map(|e| e.state()).collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([self.envs.len(), 5])?.into_any())
+        Ok(PyArray1::from_vec(py, flat)
+            .reshape([self.envs.len(), 5])?
+            .into_any())
     }
 
     /// An RGB frame of environment `index` (see `PushTCore.render`).

@@ -23,7 +23,9 @@ pub const NAMES: [&str; 10] = [
 
 fn number(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     if v.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyTypeError::new_err(format!("{name}: a number, got a bool")));
+        return Err(PyTypeError::new_err(format!(
+            "{name}: a number, got a bool"
+        )));
     }
     v.extract::<f64>()
         .map_err(|_| PyTypeError::new_err(format!("{name}: a number, got {}", type_name(v))))
@@ -31,7 +33,9 @@ fn number(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
 
 fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<usize> {
     if v.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyTypeError::new_err(format!("{name}: an integer, got a bool")));
+        return Err(PyTypeError::new_err(format!(
+            "{name}: an integer, got a bool"
+        )));
     }
     let i: i64 = v
         .extract()

@@ -9,11 +9,11 @@ use crate::arrays::{Input, as_points, check_shape};
 use crate::errors::value_error;
 use crate::params;
 use bid::{Decision, Losses, SelectorKind};
-use std::sync::Mutex;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use std::sync::Mutex;
 use tvd::{Chunks, Estimate, Estimator, Grid, Histogram, History};
 
 /// Registers the functions and classes of this module.
@@ -59,11 +59,13 @@ fn points<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Input<'py, f32>>
     let input = Input::<f32>::new(name, obj)?;
     check_shape(name, &input.shape, &[None, Some(2)], "[n, 2]")?;
     if input.shape[0] == 0 {
-        return Err(value_error(tvd::Error::EmptySamples(if name == "samples_p" {
-            "samples_p"
-        } else {
-            "samples_q"
-        })));
+        return Err(value_error(tvd::Error::EmptySamples(
+            if name == "samples_p" {
+                "samples_p"
+            } else {
+                "samples_q"
+            },
+        )));
     }
     Ok(input)
 }
@@ -82,7 +84,10 @@ fn tvd_py(
         Some(b) => grid(bins, b)?,
         None => Grid::pusht(bins).map_err(value_error)?,
     };
-    let (p, q) = (points("samples_p", samples_p)?, points("samples_q", samples_q)?);
+    let (p, q) = (
+        points("samples_p", samples_p)?,
+        points("samples_q", samples_q)?,
+    );
     let hp = Histogram::from_points(g, as_points(&p.flat())).map_err(value_error)?;
     let hq = Histogram::from_points(g, as_points(&q.flat())).map_err(value_error)?;
     Ok(hp.tvd(&hq))
@@ -167,7 +172,9 @@ fn sliding_window_tvd<'py>(
         let f = s.input.flat();
         history.push(Chunks::new(as_points(&f), s.n, s.ph).map_err(value_error)?);
     }
-    let e = est.sliding_window(&history, cv, window).map_err(value_error)?;
+    let e = est
+        .sliding_window(&history, cv, window)
+        .map_err(value_error)?;
     estimate_out(py, e, return_terms)
 }
 
@@ -265,7 +272,8 @@ impl Selector {
             .map_err(value_error)?;
         self.prior.clear();
         if self.ah <= s.ph {
-            self.prior.extend_from_slice(&cands.chunk(d.chosen)[self.ah..]);
+            self.prior
+                .extend_from_slice(&cands.chunk(d.chosen)[self.ah..]);
         }
         self.has_prior = true;
         self.last = Some(d);
@@ -326,7 +334,9 @@ impl Selector {
             return Ok(None);
         }
         let flat: Vec<f32> = self.prior.iter().flatten().copied().collect();
-        Ok(Some(PyArray1::from_vec(py, flat).reshape([self.prior.len(), 2])?))
+        Ok(Some(
+            PyArray1::from_vec(py, flat).reshape([self.prior.len(), 2])?,
+        ))
     }
 
     /// L_B per candidate of the last decision (`None` without prior).

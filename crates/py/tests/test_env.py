@@ -74,7 +74,8 @@ def test_render_is_an_rgb_frame():
     frame = env.render()
     assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8
     assert (frame == 255).all(axis=2).mean() > 0.3  # mostly white background
-    assert tvbid.PushTEnv(render_mode=None).render() is None
+    with pytest.warns(UserWarning, match="render_mode=None"):
+        assert tvbid.PushTEnv(render_mode=None).render() is None
 
 
 @pytest.mark.parametrize(
