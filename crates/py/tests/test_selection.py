@@ -173,3 +173,28 @@ def test_choices_match_the_cli(xtask, name, params):
                 np.testing.assert_array_equal(sel.backward, as32(resp["backward"]))
             history.append(strong)
             prior = strong[chosen, ah:]
+
+
+@pytest.mark.parametrize("name", tvbid.SELECTORS)
+def test_random_shapes_raise_python_errors_never_panic(name):
+    """Small random shapes, horizons and values (huge coordinates included): a result or ValueError/TypeError.
+
+    A Rust panic would surface as pyo3's PanicException, a BaseException that this test does not catch.
+    """
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    results = errors = 0
+    for _ in range(100):
+        ah, n, m, ph = (int(x) for x in rng.integers(0, 4, 4))
+        kw = {"knn": int(rng.integers(1, 5))} if rng.random() < 0.3 else {}
+        try:
+            sel = tvbid.Selector(name, ah=ah, **kw)
+            for _ in range(3):
+                strong = rng.uniform(-1e3, 1e3, (n, ph, 2))
+                if rng.random() < 0.05:
+                    strong[...] = 1e38
+                weak = rng.uniform(0, 512, (m, ph + int(rng.random() < 0.1), 2))
+                assert 0 <= sel.select(strong, weak if rng.random() < 0.8 else None) < n
+                results += 1
+        except (ValueError, TypeError):
+            errors += 1
+    assert results > 0 and errors > 0
