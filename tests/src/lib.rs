@@ -85,15 +85,15 @@ fn candidate_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
             "--exclude-standard",
         ])
         .output();
-    if let Ok(out) = git {
-        if out.status.success() {
-            return Ok(out
-                .stdout
-                .split(|&b| b == 0)
-                .filter(|s| !s.is_empty())
-                .map(|s| PathBuf::from(String::from_utf8_lossy(s).into_owned()))
-                .collect());
-        }
+    if let Ok(out) = git
+        && out.status.success()
+    {
+        return Ok(out
+            .stdout
+            .split(|&b| b == 0)
+            .filter(|s| !s.is_empty())
+            .map(|s| PathBuf::from(String::from_utf8_lossy(s).into_owned()))
+            .collect());
     }
     let mut files = Vec::new();
     let mut stack = vec![root.to_path_buf()];
