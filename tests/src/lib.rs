@@ -4,30 +4,40 @@
 
 use std::path::{Path, PathBuf};
 
-/// Returns every `.rs` file under `root` (skipping `target/` and hidden folders) whose first line is not a
-/// `//!` module doc comment, as paths relative to `root`.
-pub fn files_without_module_doc(root: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let mut bad = Vec::new();
+/// Every file below `root`, skipping `target/` and hidden folders, as sorted paths relative to `root`.
+pub fn walk_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
     let mut stack = vec![root.to_path_buf()];
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(&dir)? {
             let entry = entry?;
-            let path = entry.path();
             let name = entry.file_name();
             let name = name.to_string_lossy();
             if entry.file_type()?.is_dir() {
                 if name != "target" && !name.starts_with('.') {
-                    stack.push(path);
+                    stack.push(entry.path());
                 }
-            } else if name.ends_with(".rs") {
-                let text = std::fs::read_to_string(&path)?;
-                if !text.starts_with("//!") {
-                    bad.push(path.strip_prefix(root).unwrap_or(&path).to_path_buf());
-                }
+            } else {
+                let path = entry.path();
+                files.push(path.strip_prefix(root).unwrap_or(&path).to_path_buf());
             }
         }
     }
-    bad.sort();
+    files.sort();
+    Ok(files)
+}
+
+/// Returns every `.rs` file under `root` (skipping `target/` and hidden folders) whose first line is not a
+/// `//!` module doc comment, as paths relative to `root`.
+pub fn files_without_module_doc(root: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut bad = Vec::new();
+    for rel in walk_files(root)? {
+        if rel.extension().is_some_and(|e| e == "rs")
+            && !std::fs::read_to_string(root.join(&rel))?.starts_with("//!")
+        {
+            bad.push(rel);
+        }
+    }
     Ok(bad)
 }
 
@@ -95,25 +105,7 @@ fn candidate_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
             .map(|s| PathBuf::from(String::from_utf8_lossy(s).into_owned()))
             .collect());
     }
-    let mut files = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir)? {
-            let entry = entry?;
-            let name = entry.file_name();
-            let name = name.to_string_lossy();
-            if entry.file_type()?.is_dir() {
-                if name != "target" && !name.starts_with('.') {
-                    stack.push(entry.path());
-                }
-            } else {
-                let path = entry.path();
-                files.push(path.strip_prefix(root).unwrap_or(&path).to_path_buf());
-            }
-        }
-    }
-    files.sort();
-    Ok(files)
+    walk_files(root)
 }
 
 /// Every reference in a tracked (or, outside git, any) text file to a path outside the repository:

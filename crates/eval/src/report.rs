@@ -375,10 +375,9 @@ mod tests {
         );
     }
 
-    #[test]
-    fn report_files_are_written() {
-        let dir = std::env::temp_dir().join(format!("eval-report-{}", std::process::id()));
-        let input = ReportInput {
+    /// A report with one paragraph, a one-cell table and a config, nothing else.
+    fn minimal_input() -> ReportInput {
+        ReportInput {
             title: "T".into(),
             preamble: vec!["Quick preset: **not meaningful**.".into()],
             table1_md: "| a |\n|---|\n| 1 |\n".into(),
@@ -390,7 +389,13 @@ mod tests {
             sections: vec![],
             config_text: "preset = \"quick\"".into(),
             version: "v0".into(),
-        };
+        }
+    }
+
+    #[test]
+    fn report_files_are_written() {
+        let dir = std::env::temp_dir().join(format!("eval-report-{}", std::process::id()));
+        let input = minimal_input();
         let files = write(&input, &dir).unwrap();
         let html = std::fs::read_to_string(&files.html).unwrap();
         assert!(
@@ -411,14 +416,8 @@ mod tests {
             title: "TV-BID reproduction — preset `quick`".into(),
             preamble: vec![],
             table1_md: String::new(),
-            table2_md: String::new(),
-            claims: vec![],
-            figures: vec![],
-            gifs: vec![],
-            summaries: vec![],
-            sections: vec![],
             config_text: String::new(),
-            version: "v0".into(),
+            ..minimal_input()
         };
         let files = write(&input, &dir).unwrap();
         let html = std::fs::read_to_string(&files.html).unwrap();
