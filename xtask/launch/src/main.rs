@@ -8,7 +8,7 @@ use std::io::{BufRead, BufReader, IsTerminal, Write};
 use std::process::{Command, ExitCode, Stdio};
 
 /// Printed once, before cargo's own lines, when the build has work to do.
-const BANNER: &str = "cargo xtask: building the workspace in release (a first build takes about 8 min on 2 cores; later runs start at once)…";
+const BANNER: &str = "cargo xtask: building the workspace in release (a first build takes about 6 min on 2 cores; later runs start at once)…";
 
 fn main() -> ExitCode {
     match run() {
