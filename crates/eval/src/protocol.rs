@@ -178,6 +178,60 @@ impl Protocol {
     }
 }
 
+/// Synthetic records for the protocol modules' tests.
+#[cfg(test)]
+pub(crate) mod test_records {
+    use super::{Protocol, ProtocolParams, Stage};
+    use crate::grid::{RunConfig, SelectorSpec, WorkUnit};
+    use crate::results::{EpisodeResult, UnitRecord};
+
+    /// The default protocol (tuning 3 × 50 from 200000, test 3 × 200 from 100000).
+    pub fn protocol() -> Protocol {
+        ProtocolParams::default().check().unwrap()
+    }
+
+    /// The `n` episodes of seed `seed` from `stage`'s start states; episode i succeeds iff `win(i)`.
+    pub fn stage_record(
+        stage: Stage,
+        ah: usize,
+        noise: f64,
+        selector: SelectorSpec,
+        seed: u64,
+        n: usize,
+        win: impl Fn(usize) -> bool,
+    ) -> UnitRecord {
+        let unit = WorkUnit {
+            config: RunConfig {
+                ah,
+                noise,
+                selector,
+            },
+            seed,
+            first_episode: 0,
+            episodes: n,
+        };
+        let p = protocol();
+        UnitRecord {
+            key: unit.key(),
+            unit,
+            episodes: (0..n)
+                .map(|i| EpisodeResult {
+                    episode: i,
+                    env_seed: p.env_seed(stage, seed, i as u64).unwrap(),
+                    success: win(i),
+                    steps: 100,
+                    max_coverage: 0.5,
+                    final_coverage: 0.5,
+                    decisions: 100,
+                    mean_tvd: None,
+                    mean_sigma: None,
+                    mean_latent_diff: None,
+                })
+                .collect(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -199,13 +199,8 @@ pub fn select_all(tuning: &TuningSet) -> Result<Vec<Selection>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::{RunConfig, WorkUnit};
-    use crate::protocol::ProtocolParams;
-    use crate::results::EpisodeResult;
 
-    fn protocol() -> Protocol {
-        ProtocolParams::default().check().unwrap()
-    }
+    use crate::protocol::test_records::{protocol, stage_record};
 
     /// A record of `wins` successes out of 10 episodes of seed `seed`, started from `stage`'s states.
     fn rec(
@@ -216,35 +211,7 @@ mod tests {
         wins: usize,
         stage: Stage,
     ) -> UnitRecord {
-        let unit = WorkUnit {
-            config: RunConfig {
-                ah,
-                noise,
-                selector: spec,
-            },
-            seed,
-            first_episode: 0,
-            episodes: 10,
-        };
-        let p = protocol();
-        UnitRecord {
-            key: unit.key(),
-            unit,
-            episodes: (0..10)
-                .map(|i| EpisodeResult {
-                    episode: i,
-                    env_seed: p.env_seed(stage, seed, i as u64).unwrap(),
-                    success: i < wins,
-                    steps: 100,
-                    max_coverage: 0.5,
-                    final_coverage: 0.5,
-                    decisions: 100,
-                    mean_tvd: None,
-                    mean_sigma: None,
-                    mean_latent_diff: None,
-                })
-                .collect(),
-        }
+        stage_record(stage, ah, noise, spec, seed, 10, |i| i < wins)
     }
 
     fn tv(s: f64, bins: usize) -> SelectorSpec {

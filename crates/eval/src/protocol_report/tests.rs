@@ -1,55 +1,8 @@
 //! Tests of the protocol report on small synthetic tuning and test stores.
 
 use super::*;
-use crate::grid::WorkUnit;
-use crate::protocol::ProtocolParams;
-use crate::results::EpisodeResult;
 
-fn protocol() -> Protocol {
-    // Tuning 3 × 50 from 200000, test 3 × 200 from 100000 (issue 12's layout).
-    ProtocolParams::default().check().unwrap()
-}
-
-/// The `n` episodes of seed `seed` from `stage`'s start states; episode i succeeds iff `win(i)`.
-fn rec(
-    stage: Stage,
-    ah: usize,
-    noise: f64,
-    selector: SelectorSpec,
-    seed: u64,
-    n: usize,
-    win: impl Fn(usize) -> bool,
-) -> UnitRecord {
-    let unit = WorkUnit {
-        config: RunConfig {
-            ah,
-            noise,
-            selector,
-        },
-        seed,
-        first_episode: 0,
-        episodes: n,
-    };
-    let p = protocol();
-    UnitRecord {
-        key: unit.key(),
-        unit,
-        episodes: (0..n)
-            .map(|i| EpisodeResult {
-                episode: i,
-                env_seed: p.env_seed(stage, seed, i as u64).unwrap(),
-                success: win(i),
-                steps: 100,
-                max_coverage: 0.5,
-                final_coverage: 0.5,
-                decisions: 100,
-                mean_tvd: None,
-                mean_sigma: None,
-                mean_latent_diff: None,
-            })
-            .collect(),
-    }
-}
+use crate::protocol::test_records::{protocol, stage_record as rec};
 
 /// Three seeds of `stage` (50 tuning or 200 test episodes each).
 fn seeds(
