@@ -19,7 +19,9 @@ Request: {\"session\": \"env0\", \"obs\": [[20 numbers] x 5], \"reset\": false, 
   obs: the observation window, oldest first (9 block keypoints x,y then agent x,y, pixels); session defaults to \"default\";\n\
   reset starts a new episode in the session; prior overrides the session's own (its last chosen chunk shifted by AH).\n\
 Response: {\"chunk\": [[x,y] x PH], \"chosen\": i, \"sigma\": f, \"tvd\": f|null} (select) or {\"chunks\": [...]} (samples);\n\
-  a bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server."
+Batch form (vector environments): {\"batch\": [request, ...]} (distinct sessions) -> {\"batch\": [response, ...]}, one\n\
+  batched forward per policy; each answer equals what the request alone would get. A bad item refuses the whole batch.\n\
+A bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server."
     )]
     Serve(ServeArgs),
 }
