@@ -54,6 +54,13 @@ impl EmaParams {
     }
 }
 
+impl Default for ValidEmaParams {
+    /// The official β = 0.25.
+    fn default() -> Self {
+        Self(EmaParams::default())
+    }
+}
+
 impl ValidEmaParams {
     /// The parameters.
     pub fn get(&self) -> &EmaParams {

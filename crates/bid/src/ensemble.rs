@@ -52,6 +52,13 @@ impl EnsembleParams {
     }
 }
 
+impl Default for ValidEnsembleParams {
+    /// ACT's m = 0.01.
+    fn default() -> Self {
+        Self(EnsembleParams::default())
+    }
+}
+
 impl ValidEnsembleParams {
     /// The parameters.
     pub fn get(&self) -> &EnsembleParams {

@@ -68,6 +68,11 @@ pub enum Error {
     /// Sliding Window BID is defined for AH = 1 only (paper §3).
     #[error("sw-bid is defined for ah = 1 only (paper §3, Sliding Window BID), got ah = {0}")]
     SlidingWindowAh(usize),
+    /// ACT's temporal ensembling needs a chunk at every step, i.e. AH = 1.
+    #[error(
+        "temporal-ensemble is defined for ah = 1 only (ACT ensembles a new chunk at every step), got ah = {0}"
+    )]
+    EnsembleAh(usize),
     /// The candidate set is empty.
     #[error("candidates: the candidate set is empty (need N >= 1 chunks)")]
     NoCandidates,

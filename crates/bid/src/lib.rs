@@ -12,10 +12,13 @@
 //!   as the official code does).
 //! * [`Scorer`]: the stateless core, `L = σ·L_F + (1 − σ)·L_B`, argmin; history passed explicitly.
 //! * [`Selector`]: [`Random`], [`Coherence`], [`Contrast`], [`Bid`], [`TvBid`], [`SlidingWindowBid`],
-//!   [`BidReference`], each keeping its per-episode state (the recorded candidate sets) with `reset()`.
+//!   [`BidReference`], [`EnsembleSampler`], [`EmaSampler`], each keeping its per-episode state (the
+//!   recorded candidate sets) with `reset()`.
 //! * [`Params`] → [`Params::check`] → [`ValidParams`]; [`SelectorKind`] maps names to selectors.
 //! * Baselines the paper omits, which smooth the executed actions instead of choosing among candidates:
 //!   [`TemporalEnsemble`] (ACT's temporal ensembling, AH = 1) and [`Ema`] (bid_lerobot's EMA sampler).
+//!   As selectors (`temporal-ensemble`, `ema`) they take the first sample and declare a [`Smoothing`];
+//!   the state and its application to the executed actions are the caller's (eval's rollout).
 //! * [`score()`]: one decision from nested arrays, the core of `cargo xtask bid score` (JSON schema there).
 //!
 //! | selector | σ in `L = σ·L_F + (1 − σ)·L_B` | chosen |
@@ -27,6 +30,8 @@
 //! | `tv-bid` | `tanh(s·TVD̄)`, pairwise TVD of this and the previous candidate set (§3) | argmin L |
 //! | `sw-bid` | `tanh(s·TVD̄)`, sliding-window TVD over the last CQ sets (§3, AH = 1) | argmin L |
 //! | `bid-reference` | 1 (reported) | official bid_lerobot two-stage algorithm, see [`BidReference`] |
+//! | `temporal-ensemble` | 0 (reported) | always 0; the caller executes ACT's ensemble ([`Smoothing`]) |
+//! | `ema` | 0 (reported) | always 0; the caller blends it with the prior ([`Smoothing`]) |
 //!
 //! **Conventions** (documented choices where the paper is silent):
 //! * First decision of an episode (no prior) — and AH = PH, where the prior is empty — every BID variant
@@ -85,8 +90,8 @@ pub use params::{Distance, Knn, Params, ValidParams};
 pub use score::{ScoreRequest, ScoreResponse, score};
 pub use scorer::{Decision, Input, Losses, Scorer};
 pub use selector::{
-    Bid, BidReference, Coherence, Contrast, Random, Selector, SelectorKind, SlidingWindowBid,
-    TvBid, selector_from_name,
+    Bid, BidReference, Coherence, Contrast, EmaSampler, EnsembleSampler, Random, Selector,
+    SelectorKind, SlidingWindowBid, Smoothing, TvBid, selector_from_name,
 };
 pub use tvd::{Chunks, PastSamples};
 

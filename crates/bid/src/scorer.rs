@@ -13,6 +13,7 @@
 //! | `tv-bid` | `tanh(s·TVD̄)`, pairwise TVD against the previous set | argmin L |
 //! | `sw-bid` | `tanh(s·TVD̄)`, sliding-window TVD over CQ sets (AH = 1) | argmin L |
 //! | `bid-reference` | 1 (reported) | official two-stage algorithm, see `BidReference` |
+//! | `temporal-ensemble`, `ema` | 0 (reported) | always 0, like `random`; the smoothing is the caller's |
 //!
 //! **First decision.** Without a prior (first decision of an episode, or AH = PH) L_B is undefined and
 //! every BID variant uses contrast only (σ = 1), as the official code does. `tv-bid` and `sw-bid` also use
@@ -132,13 +133,17 @@ pub struct Scorer {
 }
 
 impl Scorer {
-    /// A scorer for `kind` with action horizon `ah >= 1` (`sw-bid` requires `ah = 1`, paper §3).
+    /// A scorer for `kind` with action horizon `ah >= 1` (`sw-bid` requires `ah = 1`, paper §3;
+    /// `temporal-ensemble` too, ACT ensembles a chunk per step).
     pub fn new(kind: SelectorKind, params: &ValidParams, ah: usize) -> Result<Self> {
         if ah == 0 {
             return Err(Error::InvalidAh { ah: 0, ph: 0 });
         }
         if kind == SelectorKind::SwBid && ah != 1 {
             return Err(Error::SlidingWindowAh(ah));
+        }
+        if kind == SelectorKind::TemporalEnsemble && ah != 1 {
+            return Err(Error::EnsembleAh(ah));
         }
         Ok(Self {
             kind,
@@ -241,7 +246,10 @@ impl Scorer {
             _ => None,
         };
         let sigma = match self.kind {
-            SelectorKind::Random | SelectorKind::Coherence => 0.0,
+            SelectorKind::Random
+            | SelectorKind::Coherence
+            | SelectorKind::TemporalEnsemble
+            | SelectorKind::Ema => 0.0,
             SelectorKind::Contrast => 1.0,
             // No prior: contrast only, as the official code.
             _ if prior.is_none() => 1.0,
@@ -249,7 +257,7 @@ impl Scorer {
             _ => tvd.map_or(1.0, |t| tvd::sigma(p.s(), t)),
         };
         let chosen = match self.kind {
-            SelectorKind::Random => {
+            SelectorKind::Random | SelectorKind::TemporalEnsemble | SelectorKind::Ema => {
                 out.combined.fill(0.0);
                 0
             }

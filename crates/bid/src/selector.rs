@@ -1,4 +1,8 @@
-//! The [`Selector`] trait, the seven selectors behind it, and [`SelectorKind`] (names ↔ types).
+//! The [`Selector`] trait, the nine selectors behind it, and [`SelectorKind`] (names ↔ types).
+//!
+//! Two of them, `ema` ([`EmaSampler`]) and `temporal-ensemble` ([`EnsembleSampler`]), choose like
+//! `random` (the first sample) and declare a [`Smoothing`] of the executed actions that the caller (the
+//! evaluation's rollout) applies: they are baselines that smooth instead of choosing (issue 12).
 //!
 //! A selector is a [`Scorer`] plus the state it needs across the decisions of an episode: the candidate
 //! sets it was given (recorded for the TVD estimators: the last one for `tv-bid`, the last CQ for
@@ -23,7 +27,10 @@
 //! assert_eq!(sel.last_sigma(), Some(0.0));
 //! ```
 
-use crate::{Decision, Error, Input, Losses, Result, Scorer, ValidParams};
+use crate::{
+    Decision, Error, Input, Losses, Result, Scorer, ValidEmaParams, ValidEnsembleParams,
+    ValidParams,
+};
 use std::fmt;
 use std::str::FromStr;
 use tvd::History;
@@ -47,6 +54,24 @@ pub trait Selector: Send {
     fn last_sigma(&self) -> Option<f64> {
         self.last_decision().map(|d| d.sigma)
     }
+    /// How the caller should smooth the executed actions after the choice ([`Smoothing`]).
+    fn smoothing(&self) -> Smoothing {
+        self.kind().smoothing()
+    }
+}
+
+/// Smoothing of the executed actions that a selector asks of its caller, with its parameters. The
+/// per-episode state ([`crate::Ema`], [`crate::TemporalEnsemble`]) is the caller's, because it needs
+/// the chunk length and the caller's (noised) plans.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Smoothing {
+    /// Execute the chosen chunk's actions as they are.
+    None,
+    /// bid_lerobot's EMA sampler: blend the chosen chunk with the prior before execution ([`crate::Ema`]).
+    Ema(ValidEmaParams),
+    /// ACT's temporal ensembling (AH = 1): execute the weighted mean of the last PH plans' predictions
+    /// for this step ([`crate::TemporalEnsemble`]).
+    TemporalEnsemble(ValidEnsembleParams),
 }
 
 /// The selectors, by name.
@@ -74,11 +99,17 @@ pub enum SelectorKind {
     /// `bid-reference`: the official bid_lerobot algorithm.
     #[cfg_attr(feature = "serde", serde(rename = "bid-reference"))]
     BidReference,
+    /// `temporal-ensemble`: the first sample, executed through ACT's temporal ensembling (AH = 1).
+    #[cfg_attr(feature = "serde", serde(rename = "temporal-ensemble"))]
+    TemporalEnsemble,
+    /// `ema`: the first sample, blended with the prior by bid_lerobot's EMA sampler (β = 0.25).
+    #[cfg_attr(feature = "serde", serde(rename = "ema"))]
+    Ema,
 }
 
 impl SelectorKind {
     /// Every kind, in the order of [`SelectorKind::NAMES`].
-    pub const ALL: [SelectorKind; 7] = [
+    pub const ALL: [SelectorKind; 9] = [
         SelectorKind::Random,
         SelectorKind::Coherence,
         SelectorKind::Contrast,
@@ -86,10 +117,12 @@ impl SelectorKind {
         SelectorKind::TvBid,
         SelectorKind::SwBid,
         SelectorKind::BidReference,
+        SelectorKind::TemporalEnsemble,
+        SelectorKind::Ema,
     ];
 
     /// The valid names.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 9] = [
         "random",
         "coherence",
         "contrast",
@@ -97,6 +130,8 @@ impl SelectorKind {
         "tv-bid",
         "sw-bid",
         "bid-reference",
+        "temporal-ensemble",
+        "ema",
     ];
 
     /// The name (`tv-bid`, ...).
@@ -123,7 +158,29 @@ impl SelectorKind {
             SelectorKind::TvBid => Box::new(TvBid::new(params, ah)?),
             SelectorKind::SwBid => Box::new(SlidingWindowBid::new(params, ah)?),
             SelectorKind::BidReference => Box::new(BidReference::new(params, ah)?),
+            SelectorKind::TemporalEnsemble => Box::new(EnsembleSampler::new(params, ah)?),
+            SelectorKind::Ema => Box::new(EmaSampler::new(params, ah)?),
         })
+    }
+
+    /// The smoothing of the executed actions this kind asks for: `ema` → the official β = 0.25,
+    /// `temporal-ensemble` → ACT's m = 0.01, every other kind → none.
+    pub fn smoothing(self) -> Smoothing {
+        match self {
+            SelectorKind::Ema => Smoothing::Ema(ValidEmaParams::default()),
+            SelectorKind::TemporalEnsemble => {
+                Smoothing::TemporalEnsemble(ValidEnsembleParams::default())
+            }
+            _ => Smoothing::None,
+        }
+    }
+
+    /// Whether this kind always chooses the first sample (`random`, `ema`, `temporal-ensemble`).
+    pub fn takes_first_sample(self) -> bool {
+        matches!(
+            self,
+            SelectorKind::Random | SelectorKind::Ema | SelectorKind::TemporalEnsemble
+        )
     }
 }
 
@@ -141,7 +198,7 @@ impl fmt::Display for SelectorKind {
 }
 
 /// A boxed selector from its name (`random`, `coherence`, `contrast`, `bid`, `tv-bid`, `sw-bid`,
-/// `bid-reference`) with action horizon `ah`.
+/// `bid-reference`, `temporal-ensemble`, `ema`) with action horizon `ah`.
 pub fn selector_from_name(
     name: &str,
     params: &ValidParams,
@@ -260,4 +317,14 @@ selector!(
     /// `k = max(1, n/2)`, an empty positive mean is 0. `forward`/`combined` hold the scores of kept
     /// candidates and `+inf` for filtered ones; σ is reported as 1.
     BidReference => SelectorKind::BidReference
+);
+selector!(
+    /// ACT-style temporal ensembling (AH = 1 only): chooses the first sample like [`Random`] and asks
+    /// for [`Smoothing::TemporalEnsemble`] (m = 0.01). Building it with AH > 1 is an error.
+    EnsembleSampler => SelectorKind::TemporalEnsemble
+);
+selector!(
+    /// bid_lerobot's EMA sampler: chooses the first sample like [`Random`] and asks for
+    /// [`Smoothing::Ema`] (β = 0.25).
+    EmaSampler => SelectorKind::Ema
 );

@@ -88,7 +88,7 @@ fn ties_go_to_the_lowest_index() {
         let d = sel
             .decide(&Input::new(view(&c), view(&w), Some(&prior)), &mut l)
             .unwrap();
-        let expected = if kind == SelectorKind::Random { 0 } else { 1 };
+        let expected = if kind.takes_first_sample() { 0 } else { 1 };
         assert_eq!(d.chosen, expected, "{kind}");
     }
 }
@@ -312,7 +312,7 @@ fn names_round_trip_and_unknown_names_list_the_valid_ones() {
     let e = SelectorKind::from_name("tvbid").unwrap_err().to_string();
     assert_eq!(
         e,
-        "unknown selector \"tvbid\"; valid names: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference"
+        "unknown selector \"tvbid\"; valid names: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference, temporal-ensemble, ema"
     );
     assert!(selector_from_name("bid", &ValidParams::default(), 0).is_err());
 }

@@ -198,7 +198,7 @@ fn worker<P: ChunkPolicy>(
                 job.seed,
                 job.episode,
                 None,
-            );
+            )?;
             slots.push(Slot {
                 job: j,
                 run,

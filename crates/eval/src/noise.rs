@@ -17,14 +17,25 @@
 //! √(1−ρ²) ξ_t`, ξ ~ N(0, I), added as `η · scale_px · n_t` to the executed actions only (the prior is not
 //! noised). Both schemes never touch observations.
 //!
+//! **Common random numbers** (issue 12 §2). The randomness of draw j of (seed, episode) is a fresh
+//! ChaCha8 keyed by (seed, episode, j) ([`crate::rng::keyed`]): the official multiplier of draw j is
+//! [`official_multiplier`]`(seed, episode, j)`, and the AR(1) innovation of executed step t is
+//! [`ar1_innovation`]`(seed, episode, t)`. Neither depends on the policy's sampling streams nor on what
+//! another draw consumed. Draws happen at fixed steps (official: every 5 steps at AH = 1, every
+//! decision at AH > 1; AR(1): every step), so within a seed every selector sees the same multipliers at
+//! the same steps, from the same start states. What is *not* shared: the official offsets scale with
+//! each selector's own chunk (η·s·(Q₁ − Q₀)), so they differ as soon as the chosen chunks differ, and
+//! the trajectories diverge after the first differing choice (expected: the pairing is on start states
+//! and noise draws, not on outcomes). The AR(1) offsets do not depend on the chunk: they are identical
+//! across selectors step by step until an episode ends.
+//!
 //! ```
-//! use eval::noise::{ActionNoise, NoiseParams};
-//! use rand::SeedableRng;
-//! let mut noise = ActionNoise::new(NoiseParams::official(1.0), 5);
+//! use eval::noise::{ActionNoise, NoiseParams, official_multiplier};
+//! let mut noise = ActionNoise::new(NoiseParams::official(1.0), 5, 0, 7); // seed 0, episode 7
 //! let chunk = [[100.0f32, 100.0], [110.0, 100.0], [120.0, 100.0], [130.0, 100.0], [140.0, 100.0]];
 //! let mut plan = [[0.0f32; 2]; 5];
-//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-//! noise.perturb(&chunk, 3, &mut rng, &mut plan);
+//! let s = noise.perturb(&chunk, 3, &mut plan);
+//! assert_eq!(s, Some(official_multiplier(0, 7, 0))); // draw 0 of (seed 0, episode 7)
 //! // y never moves: the chunk has no vertical displacement.
 //! assert!(plan.iter().all(|a| a[1] == 100.0));
 //! ```
@@ -32,6 +43,8 @@
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+
+use crate::rng::{Purpose, keyed};
 
 /// Which noise process perturbs the executed actions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -119,25 +132,39 @@ impl NoiseParams {
     }
 }
 
-/// Per-episode noise state. Create one per episode (or call [`ActionNoise::reset`]).
+/// Per-episode noise state, keyed by (evaluation seed, episode). Create one per episode (or call
+/// [`ActionNoise::reset`]).
 #[derive(Clone, Debug)]
 pub struct ActionNoise {
     params: NoiseParams,
+    seed: u64,
+    episode: u64,
     /// Offsets `η·s·[cum0, cum0, cum1, …]` of the current draw, one per chunk step.
     offsets: Vec<[f64; 2]>,
+    /// Offsets added to each plan step by the last [`ActionNoise::perturb`].
+    applied: Vec<[f64; 2]>,
     /// Decisions since the last draw (AH = 1, official scheme).
     counter: usize,
+    /// Official draws made so far (the next draw's index).
+    draws: u64,
+    /// Executed steps covered by earlier decisions (the AR(1) key of the next step).
+    steps: u64,
     /// AR(1) state.
     ar: [f64; 2],
 }
 
 impl ActionNoise {
-    /// Noise for chunks of `ph` steps.
-    pub fn new(params: NoiseParams, ph: usize) -> Self {
+    /// Noise for chunks of `ph` steps in episode `episode` of evaluation seed `seed`.
+    pub fn new(params: NoiseParams, ph: usize, seed: u64, episode: u64) -> Self {
         Self {
             params,
+            seed,
+            episode,
             offsets: vec![[0.0; 2]; ph],
+            applied: vec![[0.0; 2]; ph],
             counter: 0,
+            draws: 0,
+            steps: 0,
             ar: [0.0; 2],
         }
     }
@@ -147,23 +174,26 @@ impl ActionNoise {
         &self.params
     }
 
-    /// Forgets every draw (start of an episode).
+    /// Forgets every draw (start of the same episode again).
     pub fn reset(&mut self) {
         self.offsets.iter_mut().for_each(|o| *o = [0.0; 2]);
+        self.applied.iter_mut().for_each(|o| *o = [0.0; 2]);
         self.counter = 0;
+        self.draws = 0;
+        self.steps = 0;
         self.ar = [0.0; 2];
     }
 
     /// Noises the chunk `chosen` (PH × 2) selected at a decision executed with action horizon `ah`,
     /// writing the noised plan into `plan` (PH × 2): `plan[..ah]` are the actions to execute,
-    /// `plan[ah..]` the prior for the next decision.
-    pub fn perturb<R: Rng + ?Sized>(
+    /// `plan[ah..]` the prior for the next decision. Returns the official multiplier if this decision
+    /// made a draw (its index is [`draws`](Self::draws)` − 1`).
+    pub fn perturb(
         &mut self,
         chosen: &[[f32; 2]],
         ah: usize,
-        rng: &mut R,
         plan: &mut [[f32; 2]],
-    ) {
+    ) -> Option<[f64; 2]> {
         let ph = chosen.len();
         assert_eq!(plan.len(), ph, "plan and chunk lengths differ");
         assert_eq!(
@@ -177,6 +207,7 @@ impl ActionNoise {
         );
         plan.copy_from_slice(chosen);
         let level = self.params.level;
+        let mut drawn = None;
         match self.params.scheme {
             NoiseScheme::Official { window } => {
                 let draw = if ah == 1 {
@@ -185,30 +216,36 @@ impl ActionNoise {
                     level > 0.0
                 };
                 if draw {
-                    let s = draw_multiplier(rng);
+                    let s = official_multiplier(self.seed, self.episode, self.draws);
+                    self.draws += 1;
                     self.set_offsets(chosen, level, s);
+                    drawn = Some(s);
                 } else if ah > 1 {
                     self.offsets.iter_mut().for_each(|o| *o = [0.0; 2]);
                 }
                 if ah == 1 {
                     self.counter = (self.counter + 1) % window;
                 }
-                for (p, o) in plan.iter_mut().zip(&self.offsets) {
-                    p[0] = (f64::from(p[0]) + o[0]) as f32;
-                    p[1] = (f64::from(p[1]) + o[1]) as f32;
-                }
+                self.applied.copy_from_slice(&self.offsets);
             }
             NoiseScheme::Ar1 { rho, scale_px } => {
                 let innovation = (1.0 - rho * rho).sqrt();
-                for p in plan.iter_mut().take(ah) {
+                self.applied.iter_mut().for_each(|o| *o = [0.0; 2]);
+                for k in 0..ah {
+                    let xi = ar1_innovation(self.seed, self.episode, self.steps + k as u64);
                     for d in 0..2 {
-                        let xi: f64 = StandardNormal.sample(rng);
-                        self.ar[d] = rho * self.ar[d] + innovation * xi;
-                        p[d] = (f64::from(p[d]) + level * scale_px * self.ar[d]) as f32;
+                        self.ar[d] = rho * self.ar[d] + innovation * xi[d];
+                        self.applied[k][d] = level * scale_px * self.ar[d];
                     }
                 }
             }
         }
+        self.steps += ah as u64;
+        for (p, o) in plan.iter_mut().zip(&self.applied) {
+            p[0] = (f64::from(p[0]) + o[0]) as f32;
+            p[1] = (f64::from(p[1]) + o[1]) as f32;
+        }
+        drawn
     }
 
     /// Sets the official offsets from the chunk at the draw and the multiplier `s`.
@@ -228,6 +265,33 @@ impl ActionNoise {
     pub fn offsets(&self) -> &[[f64; 2]] {
         &self.offsets
     }
+
+    /// The offsets the last [`perturb`](Self::perturb) added to each plan step (pixels; zero where it
+    /// added nothing, e.g. the prior under AR(1), or everywhere at η = 0).
+    pub fn applied(&self) -> &[[f64; 2]] {
+        &self.applied
+    }
+
+    /// Official draws made since the start of the episode.
+    pub fn draws(&self) -> u64 {
+        self.draws
+    }
+}
+
+/// The official multiplier of draw `draw` of (`seed`, `episode`): [`draw_multiplier`] from a fresh
+/// generator keyed by the three ([`crate::rng::keyed`]).
+pub fn official_multiplier(seed: u64, episode: u64, draw: u64) -> [f64; 2] {
+    draw_multiplier(&mut keyed(seed, episode, Purpose::Noise, draw))
+}
+
+/// The AR(1) innovation ξ ~ N(0, I) of executed step `step` of (`seed`, `episode`), from a fresh
+/// generator keyed by the three.
+pub fn ar1_innovation(seed: u64, episode: u64, step: u64) -> [f64; 2] {
+    let mut rng = keyed(seed, episode, Purpose::Noise, step);
+    [
+        StandardNormal.sample(&mut rng),
+        StandardNormal.sample(&mut rng),
+    ]
 }
 
 /// Draws the official multiplier `s[d] = (U[0,1) + 0.5) · sign`, sign = ±1 with probability ½ each.
@@ -289,12 +353,12 @@ mod tests {
         // docs/reference/bid-official.md §8, AH > 1:
         // a_0 = P0 + ηs(P1 − P0), a_k = P_k + ηs(P_k − P0) for k ≥ 1.
         let level = 1.5;
-        let mut noise = ActionNoise::new(NoiseParams::official(level), 5);
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut noise = ActionNoise::new(NoiseParams::official(level), 5, 7, 0);
         for trial in 0..20 {
             let p = chunk(1.0 + trial as f32);
             let mut a = vec![[0.0f32; 2]; 5];
-            noise.perturb(&p, 3, &mut rng, &mut a);
+            let drawn = noise.perturb(&p, 3, &mut a);
+            assert_eq!(drawn, Some(official_multiplier(7, 0, trial)));
             let s = multiplier(&p, &a, level);
             for d in 0..2 {
                 assert!((0.5..1.5).contains(&s[d].abs()), "|s| = {}", s[d]);
@@ -311,11 +375,13 @@ mod tests {
     fn closed_loop_holds_the_draw_for_a_window() {
         // AH = 1: the same offset η s (Q1 − Q0) of the chunk Q at the draw is added for 5 steps.
         let level = 1.0;
-        let mut noise = ActionNoise::new(NoiseParams::official(level), 5);
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut noise = ActionNoise::new(NoiseParams::official(level), 5, 3, 1);
         let q = chunk(2.0);
         let mut a = vec![[0.0f32; 2]; 5];
-        noise.perturb(&q, 1, &mut rng, &mut a);
+        assert_eq!(
+            noise.perturb(&q, 1, &mut a),
+            Some(official_multiplier(3, 1, 0))
+        );
         let first = noise.offsets().to_vec();
         let s = multiplier(&q, &a, level);
         for k in 0..5 {
@@ -328,7 +394,7 @@ mod tests {
         // Four more decisions with other chunks: offsets unchanged, and added to each new chunk.
         for step in 1..5 {
             let p = chunk(5.0 + step as f32);
-            noise.perturb(&p, 1, &mut rng, &mut a);
+            assert_eq!(noise.perturb(&p, 1, &mut a), None);
             assert_eq!(noise.offsets(), &first[..]);
             for k in 0..5 {
                 for d in 0..2 {
@@ -339,21 +405,25 @@ mod tests {
         }
         // The sixth decision draws again from its own chunk.
         let p = chunk(9.0);
-        noise.perturb(&p, 1, &mut rng, &mut a);
+        assert_eq!(
+            noise.perturb(&p, 1, &mut a),
+            Some(official_multiplier(3, 1, 1))
+        );
         assert_ne!(noise.offsets(), &first[..]);
+        assert_eq!(noise.draws(), 2);
     }
 
     #[test]
     fn zero_level_is_identity_for_both_schemes() {
         let p = chunk(1.0);
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
         for params in [NoiseParams::official(0.0), NoiseParams::ar1(0.0)] {
             for ah in [1, 3, 5] {
-                let mut noise = ActionNoise::new(params, 5);
+                let mut noise = ActionNoise::new(params, 5, 1, 0);
                 let mut a = vec![[0.0f32; 2]; 5];
                 for _ in 0..7 {
-                    noise.perturb(&p, ah, &mut rng, &mut a);
+                    noise.perturb(&p, ah, &mut a);
                     assert_eq!(a, p);
+                    assert!(noise.applied().iter().all(|o| *o == [0.0; 2]));
                 }
             }
         }
@@ -382,13 +452,12 @@ mod tests {
     #[test]
     fn ar1_noise_is_correlated_and_leaves_the_prior() {
         let params = NoiseParams::ar1(1.0);
-        let mut noise = ActionNoise::new(params, 5);
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut noise = ActionNoise::new(params, 5, 5, 0);
         let p = vec![[256.0f32, 256.0]; 5];
         let mut a = vec![[0.0f32; 2]; 5];
         let mut xs = Vec::new();
         for _ in 0..4000 {
-            noise.perturb(&p, 1, &mut rng, &mut a);
+            noise.perturb(&p, 1, &mut a);
             assert_eq!(&a[1..], &p[1..]);
             xs.push(f64::from(a[0][0]) - 256.0);
         }
@@ -400,6 +469,44 @@ mod tests {
             "lag-1 correlation {}",
             lag1 / var
         );
+    }
+
+    #[test]
+    fn draws_are_keyed_by_index_not_by_history() {
+        // Official: draw j is the same whatever the chunks and whatever else the episode did.
+        let mut a = ActionNoise::new(NoiseParams::official(1.0), 5, 9, 4);
+        let mut b = ActionNoise::new(NoiseParams::official(1.0), 5, 9, 4);
+        let mut plan = vec![[0.0f32; 2]; 5];
+        for j in 0..6u64 {
+            let sa = a.perturb(&chunk(1.0 + j as f32), 3, &mut plan);
+            let sb = b.perturb(&chunk(40.0 - j as f32), 3, &mut plan);
+            assert_eq!(sa, sb);
+            assert_eq!(sa, Some(official_multiplier(9, 4, j)));
+        }
+        assert_ne!(official_multiplier(9, 4, 0), official_multiplier(9, 5, 0));
+        assert_ne!(official_multiplier(9, 4, 0), official_multiplier(8, 4, 0));
+        // AR(1): the offset of step t follows from the innovations of steps 0..=t, whatever the AH.
+        let (rho, scale) = (0.9, 10.0);
+        let mut n = [0.0f64; 2];
+        let want: Vec<[f64; 2]> = (0..6)
+            .map(|t| {
+                let xi = ar1_innovation(9, 4, t);
+                for d in 0..2 {
+                    n[d] = rho * n[d] + (1.0f64 - rho * rho).sqrt() * xi[d];
+                }
+                [1.5 * scale * n[0], 1.5 * scale * n[1]]
+            })
+            .collect();
+        for ah in [1, 3] {
+            let mut noise = ActionNoise::new(NoiseParams::ar1(1.5), 5, 9, 4);
+            let mut got = Vec::new();
+            for k in 0..6 / ah {
+                noise.perturb(&chunk(k as f32), ah, &mut plan);
+                got.extend_from_slice(&noise.applied()[..ah]);
+                assert!(noise.applied()[ah..].iter().all(|o| *o == [0.0; 2]));
+            }
+            assert_eq!(got, want, "ah {ah}");
+        }
     }
 
     #[test]

@@ -10,7 +10,10 @@
 //! mean is the exact pooled mean over steps; the p90 is the step-weighted mean of the per-episode p90s
 //! (the pooled p90 would need every step's offset, which the records do not keep).
 //!
-//! Not yet recorded by the rollout: it has to fill one `NoiseSize` per episode (see the lead's notes).
+//! Recorded by the rollout ([`crate::rollout`]) as [`crate::results::EpisodeResult::noise_size`]: the
+//! offset the noise process added to each executed action (for `temporal-ensemble`, the ensemble's
+//! weighted mean of the plans' offsets; zero at η = 0, still recorded). Stores written before the field
+//! existed load with `None`.
 
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 use crate::grid::{RunConfig, WorkUnit};
+use crate::noise_size::NoiseSize;
 use crate::stats::{bootstrap_ci, mean_sample_std};
 use crate::store::Keyed;
 
@@ -35,6 +36,10 @@ pub struct EpisodeResult {
     pub mean_sigma: Option<f64>,
     /// Mean latent difference between consecutive decisions (`None` for a single decision).
     pub mean_latent_diff: Option<f64>,
+    /// Size of the noise added to the executed actions, one offset per executed step (zero offsets at
+    /// η = 0). `None` in stores written before it was recorded.
+    #[serde(default)]
+    pub noise_size: Option<NoiseSize>,
 }
 
 /// The stored result of one unit of work.
@@ -162,6 +167,7 @@ mod tests {
             mean_tvd: tvd,
             mean_sigma: tvd.map(f64::tanh),
             mean_latent_diff: None,
+            noise_size: None,
         }
     }
 

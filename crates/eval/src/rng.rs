@@ -1,8 +1,11 @@
-//! Deterministic random streams derived from (seed, episode, purpose).
+//! Deterministic random streams derived from (seed, episode, purpose), and per-draw generators keyed
+//! by (seed, episode, purpose, index).
 //!
 //! Every random draw of an evaluation comes from a `ChaCha8Rng` keyed by the evaluation seed and the
 //! episode index, with a separate ChaCha *stream* per purpose, so results never depend on which thread
-//! runs an episode or in which order.
+//! runs an episode or in which order. [`keyed`] goes one step further for the action noise: a fresh
+//! generator per draw index, so draw j is a function of (seed, episode, j) alone, whatever was drawn
+//! before it (common random numbers across selectors, [`crate::noise`]).
 //!
 //! ```
 //! use eval::rng::{stream, Purpose};
@@ -12,6 +15,9 @@
 //! let c: u64 = stream(1, 7, Purpose::Noise).random();
 //! assert_eq!(a, b);
 //! assert_ne!(a, c);
+//! let d: u64 = eval::rng::keyed(1, 7, Purpose::Noise, 3).random();
+//! assert_eq!(d, eval::rng::keyed(1, 7, Purpose::Noise, 3).random::<u64>());
+//! assert_ne!(d, eval::rng::keyed(1, 7, Purpose::Noise, 4).random::<u64>());
 //! ```
 
 use rand::SeedableRng;
@@ -45,4 +51,17 @@ pub fn stream(seed: u64, episode: u64, purpose: Purpose) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(mix(mix(seed) ^ episode));
     rng.set_stream(purpose as u64);
     rng
+}
+
+/// A fresh generator for draw `index` of (`seed`, `episode`, `purpose`). The four values are the
+/// 256-bit ChaCha key itself (little-endian words), so distinct tuples never share a key.
+pub fn keyed(seed: u64, episode: u64, purpose: Purpose, index: u64) -> ChaCha8Rng {
+    let mut key = [0u8; 32];
+    for (w, v) in key
+        .chunks_exact_mut(8)
+        .zip([seed, episode, purpose as u64, index])
+    {
+        w.copy_from_slice(&v.to_le_bytes());
+    }
+    ChaCha8Rng::from_seed(key)
 }

@@ -10,16 +10,36 @@
 //!   AH actions are executed and whose rest is the next prior;
 //! * success = coverage > 0.95 at any step (the episode ends there); the limit is 300 steps.
 //!
-//! Randomness: strong sampling, weak sampling and noise each have their own stream derived from
-//! (evaluation seed, episode) ([`crate::rng`]), so an episode's result does not depend on the thread that
-//! runs it.
+//! **Smoothing baselines** (issue 12; selectors that declare a [`bid::Smoothing`]): the chunk is the
+//! strong policy's first sample, as for vanilla, then
+//! * `ema` — bid_lerobot's `ema_sampler` (docs/reference/bid-official.md; [`bid::Ema`], β = 0.25): the
+//!   chunk is blended with the prior (the previous decision's *noised* plan shifted by AH) per
+//!   [`bid::Ema::blend`], then noised by [`ActionNoise`]; the plan's tail is the next prior, so the
+//!   smoothing is recursive;
+//! * `temporal-ensemble` — ACT's temporal ensembling (Zhao et al. 2023; [`bid::TemporalEnsemble`],
+//!   m = 0.01, AH = 1 only: the selector refuses AH > 1 when it is built, i.e. when a run is checked):
+//!   each decision's noised plan is pushed into the ensemble and the executed action is the ensemble's
+//!   weighted mean of the last PH plans' predictions for this step.
+//!
+//! Both states live in the episode ([`EpisodeRun`]), so they start empty every episode, and both the
+//! lockstep runner and [`run_episode`] go through [`EpisodeRun::decide`]: identical records.
+//!
+//! Randomness: strong and weak sampling each have their own stream derived from (evaluation seed,
+//! episode) ([`crate::rng`]); the noise draws are keyed by (seed, episode, draw or step index)
+//! ([`crate::noise`]), so an episode's result does not depend on the thread that runs it, and within a
+//! seed every selector sees the same start states (`env_seed_start + episode`) and the same noise
+//! multipliers per draw index (common random numbers; what is and is not shared: [`crate::noise`]).
+//!
+//! Noise size: every executed step records the offset the noise added to the executed action (pixels;
+//! zero at η = 0; for `temporal-ensemble` the ensemble's weighted mean of the plans' offsets), summarised
+//! per episode as [`crate::noise_size::NoiseSize`] in [`EpisodeResult::noise_size`].
 //!
 //! Per-decision trace ([`DecisionTrace`]): TVD̄ and σ as the selector reports them, the chosen index, and
 //! the **latent difference** of paper §5.3, computed here as the ℓ2 distance between the mean latent of
 //! the N strong samples at this decision and at the previous one (VQ-BeT has one latent per chunk, the sum
 //! of its residual code vectors, so "overlapping segments" reduce to consecutive decisions).
 
-use bid::{Input, Losses, Selector};
+use bid::{Ema, Input, Losses, Selector, Smoothing, TemporalEnsemble};
 use pusht_sim::PushTEnv;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -27,6 +47,7 @@ use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
 use crate::noise::{ActionNoise, NoiseParams};
+use crate::noise_size::NoiseSize;
 use crate::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
 use crate::results::EpisodeResult;
 use crate::rng::{Purpose, stream};
@@ -120,6 +141,45 @@ pub struct Recording {
     pub states: Vec<[f64; 5]>,
     /// Executed (noised) actions, one per step.
     pub actions: Vec<[f64; 2]>,
+    /// The noise's offset on each executed action, one per step (pixels).
+    pub noise_offsets: Vec<[f64; 2]>,
+    /// The official noise multipliers drawn, in draw order (entry j is draw j).
+    pub noise_draws: Vec<[f64; 2]>,
+}
+
+/// The per-episode smoothing state of a selector's [`Smoothing`].
+#[derive(Clone, Debug)]
+enum Smoother {
+    None,
+    Ema(Ema),
+    /// The ensemble of the noised plans, and one of the noise offsets (for the noise size).
+    Ensemble {
+        actions: TemporalEnsemble,
+        offsets: TemporalEnsemble,
+        scratch: Vec<[f32; 2]>,
+    },
+}
+
+impl Smoother {
+    fn new(smoothing: Smoothing, ph: usize, ah: usize) -> Result<Self> {
+        Ok(match smoothing {
+            Smoothing::TemporalEnsemble(_) if ah != 1 => {
+                return Err(EvalError::Config(format!(
+                    "ah = {ah}: temporal-ensemble is defined for ah = 1 only"
+                )));
+            }
+            Smoothing::None => Smoother::None,
+            Smoothing::Ema(p) => Smoother::Ema(Ema::new(&p, ph)?),
+            Smoothing::TemporalEnsemble(p) => {
+                let e = TemporalEnsemble::new(&p, ph)?;
+                Smoother::Ensemble {
+                    actions: e.clone(),
+                    offsets: e,
+                    scratch: Vec::with_capacity(ph),
+                }
+            }
+        })
+    }
 }
 
 /// Reusable buffers of a worker: one per thread.
@@ -142,8 +202,12 @@ pub struct EpisodeRun {
     env_seed: u64,
     rng_strong: ChaCha8Rng,
     rng_weak: ChaCha8Rng,
-    rng_noise: ChaCha8Rng,
     noise: ActionNoise,
+    smoother: Smoother,
+    /// Noise offset on each action of the current plan as executed.
+    exec_offsets: Vec<[f64; 2]>,
+    /// Noise offset of every executed step so far.
+    step_offsets: Vec<[f64; 2]>,
     window: [[f32; OBS_DIM]; OBS_WINDOW],
     losses: Losses,
     plan: Vec<[f32; 2]>,
@@ -165,7 +229,7 @@ pub struct EpisodeRun {
 
 impl EpisodeRun {
     /// Resets `env` and `selector` for episode `episode` under evaluation seed `seed`. `params` must
-    /// have passed [`RolloutParams::check`] for chunk length `ph`.
+    /// have passed [`RolloutParams::check`] for chunk length `ph` (else: an error).
     pub fn start(
         env: &mut PushTEnv,
         selector: &mut dyn Selector,
@@ -174,8 +238,9 @@ impl EpisodeRun {
         seed: u64,
         episode: usize,
         recording: Option<&mut Recording>,
-    ) -> EpisodeRun {
+    ) -> Result<EpisodeRun> {
         let env_seed = params.env_seed_start + episode as u64;
+        let smoother = Smoother::new(selector.smoothing(), ph, params.ah)?;
         selector.reset();
         let obs = env.reset(env_seed as u32);
         let first = obs.keypoint_obs();
@@ -183,15 +248,17 @@ impl EpisodeRun {
             *r = Recording::default();
             r.states.push(env.state());
         }
-        EpisodeRun {
+        Ok(EpisodeRun {
             ah: params.ah,
             max_steps: params.max_steps as usize,
             episode,
             env_seed,
             rng_strong: stream(seed, episode as u64, Purpose::StrongSamples),
             rng_weak: stream(seed, episode as u64, Purpose::WeakSamples),
-            rng_noise: stream(seed, episode as u64, Purpose::Noise),
-            noise: ActionNoise::new(params.noise, ph),
+            noise: ActionNoise::new(params.noise, ph, seed, episode as u64),
+            smoother,
+            exec_offsets: vec![[0.0; 2]; ph],
+            step_offsets: Vec::with_capacity(params.max_steps.min(1000) as usize),
             window: [first; OBS_WINDOW],
             losses: Losses::default(),
             plan: vec![[0.0; 2]; ph],
@@ -209,7 +276,7 @@ impl EpisodeRun {
             tvd_n: 0,
             lat_sum: 0.0,
             lat_n: 0,
-        }
+        })
     }
 
     /// Whether the episode has ended (success or step limit).
@@ -246,12 +313,33 @@ impl EpisodeRun {
         let weak_chunks = Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)?;
         let prior = (self.have_prior && !self.prior.is_empty()).then_some(&self.prior[..]);
         let d = selector.decide(&Input::new(cands, weak_chunks, prior), &mut self.losses)?;
-        let chosen = strong.chunk(d.chosen);
-        self.noise
-            .perturb(chosen, self.ah, &mut self.rng_noise, &mut self.plan);
+        let mut chosen = strong.chunk(d.chosen);
+        if let Smoother::Ema(ema) = &mut self.smoother {
+            chosen = ema.blend(chosen, prior, self.ah)?;
+        }
+        let drawn = self.noise.perturb(chosen, self.ah, &mut self.plan);
+        self.exec_offsets.copy_from_slice(self.noise.applied());
         self.prior.clear();
         self.prior.extend_from_slice(&self.plan[self.ah..]);
         self.have_prior = true;
+        if let Smoother::Ensemble {
+            actions,
+            offsets,
+            scratch,
+        } = &mut self.smoother
+        {
+            // AH = 1 (checked when the selector was built): one executed action per plan.
+            self.plan[0] = actions.push(&self.plan)?;
+            scratch.clear();
+            scratch.extend(
+                self.noise
+                    .applied()
+                    .iter()
+                    .map(|o| [o[0] as f32, o[1] as f32]),
+            );
+            let o = offsets.push(scratch)?;
+            self.exec_offsets[0] = [f64::from(o[0]), f64::from(o[1])];
+        }
 
         strong.mean_latent(&mut self.mean_latent);
         let latent_diff = (!self.prev_latent.is_empty()).then(|| {
@@ -274,6 +362,7 @@ impl EpisodeRun {
         }
         self.decisions += 1;
         if let Some(r) = recording {
+            r.noise_draws.extend(drawn);
             r.decisions.push(DecisionTrace {
                 step: self.steps as u32,
                 chosen: d.chosen,
@@ -287,16 +376,20 @@ impl EpisodeRun {
 
     /// Executes the next planned action in `env`.
     pub fn step(&mut self, env: &mut PushTEnv, recording: Option<&mut Recording>) -> Result<()> {
-        let a = self.plan[self.steps % self.ah];
+        let k = self.steps % self.ah;
+        let a = self.plan[k];
         let action = [f64::from(a[0]), f64::from(a[1])];
         let r = env.step(action)?;
         self.steps += 1;
+        let offset = self.exec_offsets[k];
+        self.step_offsets.push(offset);
         self.window.copy_within(1.., 0);
         self.window[OBS_WINDOW - 1] = r.obs.keypoint_obs();
         self.max_cov = self.max_cov.max(r.coverage);
         self.final_cov = r.coverage;
         if let Some(rec) = recording {
             rec.actions.push(action);
+            rec.noise_offsets.push(offset);
             rec.states.push(env.state());
         }
         if r.success {
@@ -318,6 +411,7 @@ impl EpisodeRun {
             mean_tvd: (self.tvd_n > 0).then(|| self.tvd_sum / self.tvd_n as f64),
             mean_sigma: (self.tvd_n > 0).then(|| self.sigma_sum / self.tvd_n as f64),
             mean_latent_diff: (self.lat_n > 0).then(|| self.lat_sum / self.lat_n as f64),
+            noise_size: NoiseSize::from_offsets(self.step_offsets.iter().copied()),
         }
     }
 }
@@ -345,7 +439,7 @@ pub fn run_episode<P: ChunkPolicy>(
         seed,
         episode,
         recording.as_deref_mut(),
-    );
+    )?;
     let s = scratch;
     while !run.is_done() {
         if run.needs_decision() {

@@ -17,7 +17,8 @@ fn policies() -> (VqBetPolicy, VqBetPolicy) {
     (s, w)
 }
 
-/// TV-BID at AH = 1 and AH = 3 with noise, and vanilla sampling (no weak policy), mixed.
+/// TV-BID at AH = 1 and AH = 3 with noise, vanilla sampling (no weak policy), and the smoothing
+/// baselines (temporal ensembling at AH = 1, EMA at AH = 1 and 3), mixed.
 fn configs() -> Vec<(RunConfig, RolloutParams)> {
     let mk = |ah: usize, selector: SelectorSpec| {
         let c = RunConfig {
@@ -40,6 +41,9 @@ fn configs() -> Vec<(RunConfig, RolloutParams)> {
         mk(1, SelectorSpec::TvBid { s: 1.0, bins: 12 }),
         mk(3, SelectorSpec::TvBid { s: 1.0, bins: 12 }),
         mk(1, SelectorSpec::Random),
+        mk(1, SelectorSpec::TemporalEnsemble),
+        mk(1, SelectorSpec::Ema),
+        mk(3, SelectorSpec::Ema),
     ]
 }
 

@@ -146,7 +146,7 @@ PARAMS = [{}, {"s": 3.0, "bins": 6, "gamma": 0.7, "decay": 1.0}, {"normalize_wei
 def test_choices_match_the_cli(xtask, name, params):
     kw = PARAMS[params]
     rng = np.random.default_rng(zlib.crc32(f"{name}-{params}".encode()))
-    for ah in (1,) if name == "sw-bid" else (1, 3):
+    for ah in (1,) if name in ("sw-bid", "temporal-ensemble") else (1, 3):
         sel = tvbid.Selector(name, ah=ah, **kw)
         history, prior = [], None
         for strong, weak in _episode(rng, decisions=6, n=8, ph=5, spread=12.0):
