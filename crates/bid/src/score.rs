@@ -3,7 +3,8 @@
 //! implementations. With the `serde` feature both types (de)serialise with this schema:
 //!
 //! ```text
-//! request  {"selector": "random"|"coherence"|"contrast"|"bid"|"tv-bid"|"sw-bid"|"bid-reference",
+//! request  {"selector": "random"|"coherence"|"contrast"|"bid"|"tv-bid"|"sw-bid"|"bid-reference"
+//!                       |"temporal-ensemble"|"ema"   (these two choose 0; their smoothing is the rollout's),
 //!           "candidates": [N][PH][2],          N >= 1 strong-policy chunks, pixel coordinates
 //!           "weak": [M][PH][2],                weak-policy chunks (optional, default [])
 //!           "prior": [PH-AH][2] | null,        previous chosen chunk shifted by AH (optional)
