@@ -30,8 +30,9 @@ pub struct EvalArgs {
     /// Weak policy checkpoint for forward contrast (default: weak.safetensors beside --checkpoint).
     #[arg(long)]
     weak: Option<PathBuf>,
-    /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference. The default
-    /// scores the checkpoint itself (vanilla); `policy serve` defaults to tv-bid.
+    /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference, or the
+    /// smoothing baselines temporal-ensemble (ACT, AH = 1) and ema (bid_lerobot). The default scores the
+    /// checkpoint itself (vanilla); `policy serve` defaults to tv-bid.
     #[arg(long, default_value = "random")]
     selector: String,
     /// Action horizon: 1 = closed loop, 3 = open loop (1..=chunk length).

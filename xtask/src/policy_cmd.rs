@@ -35,7 +35,8 @@ pub struct ServeArgs {
     /// Weak policy checkpoint (default: weak.safetensors beside --checkpoint; needed by BID selectors).
     #[arg(long)]
     weak: Option<PathBuf>,
-    /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference. The default is the
+    /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference (the smoothing
+    /// baselines ema and temporal-ensemble act inside a rollout and are refused). The default is the
     /// paper's method; `eval` defaults to random (vanilla) to score a checkpoint itself.
     #[arg(long, default_value = "tv-bid")]
     selector: String,

@@ -43,8 +43,11 @@ pub fn selector_spec(name: &str, s: f64, bins: usize, window: usize) -> Result<S
         "bid-reference" => SelectorSpec::BidReference,
         "tv-bid" => SelectorSpec::TvBid { s, bins },
         "sw-bid" => SelectorSpec::SwBid { s, bins, window },
+        "temporal-ensemble" => SelectorSpec::TemporalEnsemble,
+        "ema" => SelectorSpec::Ema,
         other => bail!(
-            "--selector {other:?} is not one of random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference"
+            "--selector {other:?} is not one of random, coherence, contrast, bid, tv-bid, sw-bid, \
+             bid-reference, temporal-ensemble, ema"
         ),
     })
 }

@@ -147,7 +147,15 @@ struct Checked {
 impl<P: ChunkPolicy> Server<P> {
     /// A server for the given policies; checks the settings once.
     pub fn new(params: ServeParams, strong: P, weak: P) -> Result<Self> {
-        build_selector(&params.config, &params.selector)?;
+        let selector = build_selector(&params.config, &params.selector)?;
+        if selector.smoothing() != bid::Smoothing::None {
+            // The blend / ensemble acts on the executed actions across decisions, which the caller owns.
+            return Err(EvalError::Config(format!(
+                "selector {}: smooths the executed actions inside a rollout; the server returns chunks \
+                 only (use random and smooth on the caller's side)",
+                params.config.selector.label()
+            )));
+        }
         if params.n_samples == 0 || !(params.temperature.is_finite() && params.temperature > 0.0) {
             return Err(EvalError::Config(
                 "n_samples must be >= 1 and temperature finite and > 0".into(),
@@ -528,5 +536,26 @@ mod tests {
         }
         // Session "a" was never touched: its first answer equals a fresh server's.
         assert_eq!(answer(&mut s, &good), answer(&mut fresh, &good));
+    }
+
+    #[test]
+    fn smoothing_selectors_are_refused_with_the_reason() {
+        for spec in [SelectorSpec::Ema, SelectorSpec::TemporalEnsemble] {
+            let params = ServeParams {
+                config: RunConfig {
+                    ah: 1,
+                    noise: 0.0,
+                    selector: spec,
+                },
+                selector: bid::Params::default(),
+                n_samples: 4,
+                temperature: 1.0,
+                seed: 0,
+            };
+            let err = Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default())
+                .err()
+                .expect("refused");
+            assert!(err.to_string().contains("smooths"), "{err}");
+        }
     }
 }
