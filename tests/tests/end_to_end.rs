@@ -51,19 +51,25 @@ fn demos_train_sweep_report() {
     let weak = VqBetPolicy::load(&weak).unwrap();
 
     // A sweep over both horizons, one noise level, every selector family.
-    cfg.sweep.grid = Grid {
-        ah: vec![1, 3],
-        noise: vec![1.0],
-        s: vec![1.0],
-        bins: vec![12],
-        window: vec![2],
-        seeds: 1,
+    let mut rollout = cfg.eval.rollout.clone();
+    rollout.max_steps = 30;
+    let sweep = eval::sweep::SweepSpec {
+        grid: Grid {
+            ah: vec![1, 3],
+            noise: vec![1.0],
+            s: vec![1.0],
+            bins: vec![12],
+            window: vec![2],
+            seeds: 1,
+        },
+        episodes: 1,
+        block: cfg.eval.block,
+        rollout,
+        selector: cfg.eval.selector.clone(),
     };
-    cfg.sweep.episodes = 1;
-    cfg.sweep.rollout.max_steps = 30;
     let mut store: Store<UnitRecord> = Store::open(&dir.join("store.jsonl")).unwrap();
     let p = eval::sweep::run_sweep(
-        &cfg.sweep,
+        &sweep,
         Shard::ALL,
         &strong,
         &weak,

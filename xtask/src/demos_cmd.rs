@@ -5,7 +5,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use pusht_sim::expert::{DemoSummary, ExpertParams, generate, to_dataset};
+use eval::pipeline::demos::{make_demos, write_dataset};
+use pusht_sim::expert::{DemoSummary, ExpertParams};
 
 use crate::{io, progress};
 
@@ -111,7 +112,9 @@ pub fn run(a: DemosArgs) -> Result<()> {
             u32::MAX
         );
     };
-    let params = expert_params(&a)?
+    let params = expert_params(&a)?;
+    params
+        .clone()
         .check()
         .context("invalid expert parameters")?;
     let exists = a.out.exists();
@@ -125,7 +128,7 @@ pub fn run(a: DemosArgs) -> Result<()> {
     let pb = progress::bar(u64::from(a.episodes), "demos");
     let failed = AtomicUsize::new(0);
     let t0 = Instant::now();
-    let demos = generate(&params, a.seed_start..end, a.threads, &|d| {
+    let run = make_demos(&params, a.seed_start..end, a.threads, a.keep_failed, &|d| {
         if !d.success {
             let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
             pb.set_message(format!("{n} failed"));
@@ -135,30 +138,15 @@ pub fn run(a: DemosArgs) -> Result<()> {
     let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
 
-    let summary = DemoSummary::of(&demos);
+    let demos = &run.demos;
+    let summary = DemoSummary::of(demos);
     let failed_seeds: Vec<u64> = demos
         .iter()
         .filter(|d| !d.success)
         .map(|d| d.seed)
         .collect();
-    let kept: Vec<_> = demos
-        .iter()
-        .filter(|d| d.success || a.keep_failed)
-        .collect();
-    if kept.is_empty() {
-        bail!(
-            "no episode reached the goal; nothing written (pass --keep-failed to write them anyway)"
-        );
-    }
-    let ds = to_dataset(kept.iter().copied())?;
-    if exists {
-        ds.write_replacing(&a.out)?;
-    } else {
-        if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        ds.write(&a.out)?;
-    }
+    let ds = &run.dataset;
+    write_dataset(ds, &a.out)?;
 
     let threads = if a.threads == 0 {
         rayon::current_num_threads()

@@ -12,9 +12,10 @@ use eval::slurm::{self, Job, JobFolder, JobRecord, SlurmParams, System};
 /// The `--slurm` flags of `reproduce-table1`.
 #[derive(clap::Args)]
 pub struct SlurmArgs {
-    /// Run on SLURM: a prepare job (demonstrations + training, skipped when cached), the sweep as a job
-    /// array of --shards tasks after it, and a merge + report job after the array (README: "Running on
-    /// a cluster").
+    /// Run on SLURM: a prepare job (demonstrations + training, skipped when cached), a job array of
+    /// --shards tasks after it (each a --shard of the tuning sweep and of the test rows that do not
+    /// depend on tuning), and a merge job after the array that merges, selects, runs the tuned rows and
+    /// writes the report (README: "Running on a cluster").
     #[arg(long, conflicts_with_all = ["shard", "force", "prepare_only", "cached_only", "print_config"])]
     pub slurm: bool,
     /// Array tasks (= sweep shards) of a --slurm run.
@@ -59,11 +60,8 @@ pub fn run(a: &SlurmArgs, cfg: &ReproduceConfig, root: &Path) -> Result<()> {
         .map(slurm::parse_index_list)
         .transpose()
         .context("--tasks")?;
-    let units = cfg
-        .sweep
-        .grid
-        .units(cfg.sweep.episodes, cfg.sweep.block)
-        .len();
+    // Shards split the tuning units (and the test rows that do not depend on tuning).
+    let units = cfg.tuning_units().len();
     let p = SlurmParams {
         shards,
         tasks,

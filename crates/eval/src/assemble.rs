@@ -1,19 +1,18 @@
-//! From stored records to the report's tables, figures and claims.
+//! From summaries to the per-cell tables and the paper's TVD̄ figures.
 //!
 //! Figure 1 (paper): average TVD̄ vs noise at AH = 1, one line per histogram resolution b (TV-BID, s = 1)
 //! and one per window length CQ (SW-BID, s = 1, b = `fig_bins`). Figure 2: the same at AH = 3 for b only.
-//! Figure 3 (ours): success vs noise per AH for the baselines and the best TV-BID / SW-BID configuration.
+//! Success vs noise and the claims are the protocol report's ([`crate::protocol_report`]).
 
 use std::path::Path;
 
-use crate::claims;
 use crate::error::Result;
 use crate::figures::{LineChart, Rendered, Series};
 use crate::grid::SelectorSpec;
 use crate::results::ConfigSummary;
 use crate::tables;
 
-/// Tables, claims and figures built from summaries.
+/// Tables and figures built from summaries.
 #[derive(Clone, Debug)]
 pub struct Assembled {
     /// Table 1 as Markdown.
@@ -24,17 +23,8 @@ pub struct Assembled {
     pub table1: Vec<tables::Table1Line>,
     /// Table 2 rows (for JSON).
     pub table2: Vec<tables::Table2Line>,
-    /// Checked claims.
-    pub claims: Vec<claims::Claim>,
     /// Figures with captions.
     pub figures: Vec<(String, Rendered)>,
-}
-
-fn noises(sums: &[ConfigSummary]) -> Vec<f64> {
-    let mut n: Vec<f64> = sums.iter().map(|s| s.config.noise).collect();
-    n.sort_by(f64::total_cmp);
-    n.dedup();
-    n
 }
 
 /// TVD̄ vs noise for every config matching `pred` at `ah`, as a series.
@@ -57,7 +47,7 @@ fn tvd_series(
     })
 }
 
-/// Builds tables, claims and figures (written under `fig_dir`) from `sums`; `bins` is the resolution of
+/// Builds tables and figures (written under `fig_dir`) from `sums`; `bins` is the resolution of
 /// Table 2 and the CQ lines of Figure 1 (the paper's best, 12).
 pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<Assembled> {
     std::fs::create_dir_all(fig_dir).map_err(|e| crate::error::EvalError::io(fig_dir, e))?;
@@ -122,56 +112,11 @@ pub fn assemble(sums: &[ConfigSummary], bins: usize, fig_dir: &Path) -> Result<A
             chart.render(&fig_dir.join(stem))?,
         ));
     }
-    for ah in [1usize, 3] {
-        let mut series = Vec::new();
-        for family in ["random", "bid", "bid-reference", "tv-bid", "sw-bid"] {
-            let points: Vec<(f64, f64)> = noises(sums)
-                .into_iter()
-                .filter_map(|n| {
-                    sums.iter()
-                        .filter(|s| {
-                            s.config.ah == ah
-                                && s.config.noise == n
-                                && s.config.selector.name() == family
-                        })
-                        .map(|s| s.success_mean)
-                        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
-                        .map(|v| (n, v))
-                })
-                .collect();
-            if !points.is_empty() {
-                let label = match family {
-                    "random" => "vanilla".to_string(),
-                    "tv-bid" | "sw-bid" => format!("{family} (best config)"),
-                    f => f.to_string(),
-                };
-                series.push(Series {
-                    label,
-                    points,
-                    band: Vec::new(),
-                });
-            }
-        }
-        if series.is_empty() {
-            continue;
-        }
-        let chart = LineChart {
-            title: format!("Success vs noise, AH = {ah}"),
-            x_label: "noise level η".into(),
-            y_label: "success (%)".into(),
-            series,
-        };
-        figures.push((
-            format!("Success rate vs noise at AH = {ah} (mean over seeds)"),
-            chart.render(&fig_dir.join(format!("success_ah{ah}")))?,
-        ));
-    }
     Ok(Assembled {
         table1_md: tables::table1_markdown(&t1),
         table2_md: tables::table2_markdown(&t2),
         table1: t1,
         table2: t2,
-        claims: claims::check(sums, bins),
         figures,
     })
 }

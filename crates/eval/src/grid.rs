@@ -237,25 +237,31 @@ impl Grid {
 
     /// All units of work for `episodes` episodes per seed, in blocks of `block` episodes.
     pub fn units(&self, episodes: usize, block: usize) -> Vec<WorkUnit> {
-        let block = block.max(1);
-        let mut out = Vec::new();
-        for config in self.configs() {
-            for seed in 0..self.seeds {
-                let mut first = 0;
-                while first < episodes {
-                    let n = block.min(episodes - first);
-                    out.push(WorkUnit {
-                        config,
-                        seed,
-                        first_episode: first,
-                        episodes: n,
-                    });
-                    first += n;
-                }
+        units_of(&self.configs(), self.seeds, episodes, block)
+    }
+}
+
+/// The units of `configs` (in that order) for seeds `0..seeds` and `episodes` episodes per seed, in
+/// blocks of `block` episodes.
+pub fn units_of(configs: &[RunConfig], seeds: u64, episodes: usize, block: usize) -> Vec<WorkUnit> {
+    let block = block.max(1);
+    let mut out = Vec::new();
+    for &config in configs {
+        for seed in 0..seeds {
+            let mut first = 0;
+            while first < episodes {
+                let n = block.min(episodes - first);
+                out.push(WorkUnit {
+                    config,
+                    seed,
+                    first_episode: first,
+                    episodes: n,
+                });
+                first += n;
             }
         }
-        out
     }
+    out
 }
 
 /// A deterministic slice `index / count` of the work, for job arrays.

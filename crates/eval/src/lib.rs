@@ -8,7 +8,6 @@
 
 pub mod assemble;
 pub mod bridge;
-pub mod claims;
 pub mod error;
 pub mod figures;
 pub mod grid;

@@ -403,6 +403,7 @@ mod tests {
                         mean_tvd: None,
                         mean_sigma: None,
                         mean_latent_diff: None,
+                        noise_size: None,
                     })
                     .collect(),
             }

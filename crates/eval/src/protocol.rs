@@ -226,6 +226,7 @@ pub(crate) mod test_records {
                     mean_tvd: None,
                     mean_sigma: None,
                     mean_latent_diff: None,
+                    noise_size: None,
                 })
                 .collect(),
         }

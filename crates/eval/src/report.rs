@@ -1,13 +1,12 @@
 //! The reproduction report: `report.md`, a self-contained `report.html`, and CSV/JSON of every number.
 //!
 //! The HTML embeds its figures (SVG inline) and rollout GIFs (base64), so the one file can be mailed or
-//! archived. Both documents state plainly which of the paper's claims hold here ([`crate::claims`]).
+//! archived. Both documents state which of the paper's claims hold here (paired comparisons, [`crate::protocol_report`]).
 
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::claims::Claim;
 use crate::error::{EvalError, Result};
 use crate::figures::Rendered;
 use crate::results::ConfigSummary;
@@ -23,8 +22,8 @@ pub struct ReportInput {
     pub table1_md: String,
     /// Table 2 as Markdown.
     pub table2_md: String,
-    /// Checked claims.
-    pub claims: Vec<Claim>,
+    /// The claims' verdicts as Markdown (the paired comparisons of [`crate::protocol_report`]).
+    pub claims_md: String,
     /// Figures with captions.
     pub figures: Vec<(String, Rendered)>,
     /// Rollout GIFs with captions.
@@ -85,21 +84,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| EvalError::io(path, e))
 }
 
-fn claims_md(claims: &[Claim]) -> String {
-    let mut s = String::from("| claim | verdict here | evidence |\n|---|---|---|\n");
-    for c in claims {
-        writeln!(
-            s,
-            "| {} | **{}** | {} |",
-            c.statement,
-            c.verdict.as_str(),
-            c.evidence
-        )
-        .unwrap();
-    }
-    s
-}
-
 fn markdown(input: &ReportInput, dir: &Path) -> String {
     let mut s = format!("# {}\n\n", input.title);
     for p in &input.preamble {
@@ -115,7 +99,7 @@ fn markdown(input: &ReportInput, dir: &Path) -> String {
     writeln!(
         s,
         "## Which of the paper's claims hold here\n\n{}",
-        claims_md(&input.claims)
+        &input.claims_md
     )
     .unwrap();
     if !input.figures.is_empty() {
@@ -273,7 +257,7 @@ fn html(input: &ReportInput) -> Result<String> {
     write!(
         s,
         "<h2>Which of the paper's claims hold here</h2>\n{}",
-        md_to_html(&claims_md(&input.claims))
+        md_to_html(&input.claims_md)
     )
     .unwrap();
     if !input.figures.is_empty() {
@@ -382,7 +366,7 @@ mod tests {
             preamble: vec!["Quick preset: **not meaningful**.".into()],
             table1_md: "| a |\n|---|\n| 1 |\n".into(),
             table2_md: String::new(),
-            claims: vec![],
+            claims_md: String::new(),
             figures: vec![],
             gifs: vec![],
             summaries: vec![],

@@ -35,6 +35,9 @@ pub struct EpisodeResult {
     pub mean_sigma: Option<f64>,
     /// Mean latent difference between consecutive decisions (`None` for a single decision).
     pub mean_latent_diff: Option<f64>,
+    /// Size of the executed noise ([`crate::noise_size`]); `None` when not recorded.
+    #[serde(default)]
+    pub noise_size: Option<crate::noise_size::NoiseSize>,
 }
 
 /// The stored result of one unit of work.
@@ -162,6 +165,7 @@ mod tests {
             mean_tvd: tvd,
             mean_sigma: tvd.map(f64::tanh),
             mean_latent_diff: None,
+            noise_size: None,
         }
     }
 

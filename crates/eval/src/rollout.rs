@@ -318,6 +318,7 @@ impl EpisodeRun {
             mean_tvd: (self.tvd_n > 0).then(|| self.tvd_sum / self.tvd_n as f64),
             mean_sigma: (self.tvd_n > 0).then(|| self.sigma_sum / self.tvd_n as f64),
             mean_latent_diff: (self.lat_n > 0).then(|| self.lat_sum / self.lat_n as f64),
+            noise_size: None,
         }
     }
 }

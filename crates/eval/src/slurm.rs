@@ -4,11 +4,13 @@
 //!
 //! 1. **prepare** (skipped when cached): demonstrations and training, once
 //!    (`reproduce-table1 --prepare-only`);
-//! 2. **shards**, a job array of `n` tasks, `afterok` on prepare: task `i` runs the sweep's shard `i/n`
-//!    into its own store, reusing the cached demonstrations and checkpoints (`--cached-only`, so tasks
-//!    never race to make them);
-//! 3. **merge**, `afterok` on the whole array: merges the shard stores into the one-process store and
-//!    builds the report from it (`merge`, then `reproduce-table1`).
+//! 2. **shards**, a job array of `n` tasks, `afterok` on prepare: task `i` runs shard `i/n` of what can
+//!    run before the selection (the tuning units and the test rows that do not depend on tuning,
+//!    [`crate::pipeline`]) into its own stores, reusing the cached demonstrations and checkpoints
+//!    (`--cached-only`, so tasks never race to make them);
+//! 3. **merge**, `afterok` on the whole array: merges each stage's shard stores into the one-process
+//!    store, then runs `reproduce-table1`, which selects, evaluates the tuned rows (the rest of the test
+//!    stage) and builds the report.
 //!
 //! Units are keyed and seeded by (config, seed, episode block), never by shard, so the merged store (and
 //! everything built from it) is bit-identical to a one-machine run. A failed task resumes from its store
@@ -30,6 +32,10 @@ use std::path::{Path, PathBuf};
 use crate::error::{EvalError, Result};
 use crate::grid::Shard;
 use crate::pipeline::{Paths, ReproduceConfig};
+use crate::protocol::Stage;
+
+/// The sweep stages, in the order of [`JobFolder::stores`].
+const STAGES: [Stage; 2] = [Stage::Tuning, Stage::Test];
 
 pub mod queue;
 pub use queue::{
@@ -191,10 +197,10 @@ pub struct JobFolder {
     pub config: PathBuf,
     /// The reproduction's root (`--root`): data/, runs/ and results/.
     pub root: PathBuf,
-    /// The merged store (the one a one-process run writes).
-    pub store: PathBuf,
-    /// The shard stores, index i at position i.
-    pub shard_stores: Vec<PathBuf>,
+    /// The merged stores (those a one-process run writes): tuning, then test.
+    pub stores: [PathBuf; 2],
+    /// Each stage's shard stores (tuning, then test), index i at position i.
+    pub shard_stores: [Vec<PathBuf>; 2],
     /// Job name prefix, e.g. `tvbid-paper`.
     pub job_name: String,
 }
@@ -217,15 +223,20 @@ impl JobFolder {
             bin: dir.join("xtask"),
             config: dir.join("config.toml"),
             root: root.to_path_buf(),
-            store: paths.store(),
-            shard_stores: (0..shards)
-                .map(|index| {
-                    paths.shard_store(Shard {
-                        index,
-                        count: shards,
+            stores: STAGES.map(|stage| paths.store(stage)),
+            shard_stores: STAGES.map(|stage| {
+                (0..shards)
+                    .map(|index| {
+                        paths.shard_store(
+                            stage,
+                            Shard {
+                                index,
+                                count: shards,
+                            },
+                        )
                     })
-                })
-                .collect(),
+                    .collect()
+            }),
             job_name: format!("tvbid-{clean}"),
             dir,
         }
@@ -242,7 +253,7 @@ impl JobFolder {
     }
 
     fn shards(&self) -> usize {
-        self.shard_stores.len()
+        self.shard_stores[0].len()
     }
 }
 
@@ -312,7 +323,7 @@ pub fn render(job: Job, f: &JobFolder, p: &ValidSlurmParams) -> Result<String> {
              exec {bin} reproduce-table1 {common} --prepare-only {threads}\n"
         ),
         Job::Shards => format!(
-            "# TV-BID: shard $SLURM_ARRAY_TASK_ID of {n} of the sweep, into its own store.\n\
+            "# TV-BID: shard $SLURM_ARRAY_TASK_ID of {n} of the sweeps, into its own stores.\n\
              # Resubmit failed tasks alone with `sbatch --array=<i>,<j> <this file>`, then the merge job:\n\
              # each resumes from its store.\n\
              exec {bin} reproduce-table1 {common} --cached-only \\\n  \
@@ -320,16 +331,19 @@ pub fn render(job: Job, f: &JobFolder, p: &ValidSlurmParams) -> Result<String> {
         ),
         Job::Merge => {
             let mut m = format!(
-                "# TV-BID: merge the {n} shard stores, then build the report from the merged store.\n\
-                 {bin} merge --out {}",
-                script_path(&f.store)?
+                "# TV-BID: merge each stage's {n} shard stores, then select, run the tuned rows and build the \
+                 report.\n"
             );
-            for st in &f.shard_stores {
-                m.push_str(" \\\n  ");
-                m.push_str(&script_path(st)?);
+            for (store, shards) in f.stores.iter().zip(&f.shard_stores) {
+                m.push_str(&format!("{bin} merge --out {}", script_path(store)?));
+                for st in shards {
+                    m.push_str(" \\\n  ");
+                    m.push_str(&script_path(st)?);
+                }
+                m.push('\n');
             }
             m.push_str(&format!(
-                "\nexec {bin} reproduce-table1 {common} --cached-only {threads}\n"
+                "exec {bin} reproduce-table1 {common} --cached-only {threads}\n"
             ));
             m
         }
@@ -441,18 +455,15 @@ pub fn check_resubmission(f: &JobFolder, paths: &Paths, tasks: &[usize]) -> Resu
             f.bin.display()
         ));
     }
-    let missing: Vec<String> = f
-        .shard_stores
-        .iter()
-        .enumerate()
-        .filter(|(i, s)| !tasks.contains(i) && !s.exists())
-        .map(|(i, _)| i.to_string())
+    let missing: Vec<String> = (0..f.shards())
+        .filter(|i| !tasks.contains(i) && f.shard_stores.iter().any(|s| !s[*i].exists()))
+        .map(|i| i.to_string())
         .collect();
     if !missing.is_empty() {
         return bad(format!(
             "shards {} of {} have no store in {} either: add them to --tasks (or check that --shards matches the first submission)",
             missing.join(","),
-            f.shard_stores.len(),
+            f.shards(),
             paths.results.display()
         ));
     }

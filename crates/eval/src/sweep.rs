@@ -210,9 +210,49 @@ pub fn run_sweep_with<P: ChunkPolicy + Sync>(
     lockstep: Lockstep,
     on_progress: &mut dyn FnMut(Progress),
 ) -> Result<Progress> {
-    lockstep.check()?;
     spec.grid.check(strong.chunk_len())?;
     let units = shard.select(&spec.grid.units(spec.episodes, spec.block));
+    let rollouts: Vec<RolloutParams> = units.iter().map(|u| rollout_for(&u.config, spec)).collect();
+    run_units_with(
+        &units,
+        &rollouts,
+        &spec.selector,
+        strong,
+        weak,
+        env_params,
+        store,
+        stop,
+        lockstep,
+        on_progress,
+    )
+}
+
+/// Runs the `units` not yet in `store` (in their order, each with the rollout settings at the same
+/// position of `rollouts`), appending each as it finishes; see [`run_sweep_with`] for the grouping and
+/// what an interruption loses. The stages of [`crate::pipeline`] use it with per-unit start states.
+pub fn run_units_with<P: ChunkPolicy + Sync>(
+    units: &[WorkUnit],
+    rollouts: &[RolloutParams],
+    selector: &bid::Params,
+    strong: &P,
+    weak: &P,
+    env_params: &EnvParams,
+    store: &mut Store<UnitRecord>,
+    stop: &AtomicBool,
+    lockstep: Lockstep,
+    on_progress: &mut dyn FnMut(Progress),
+) -> Result<Progress> {
+    lockstep.check()?;
+    if units.len() != rollouts.len() {
+        return Err(EvalError::Config(format!(
+            "{} units but {} rollout settings",
+            units.len(),
+            rollouts.len()
+        )));
+    }
+    for r in rollouts {
+        r.check(strong.chunk_len())?;
+    }
     let mut p = Progress {
         done: 0,
         total: units.len(),
@@ -235,17 +275,18 @@ pub fn run_sweep_with<P: ChunkPolicy + Sync>(
         let mut group = Vec::new();
         let mut episodes = 0;
         while i < units.len() && group.len() < GROUP_MAX_UNITS && episodes < target {
-            if !store.contains(&units[i].key()) {
+            if store.contains(&units[i].key()) {
+                // Stored units between pending ones count as done too.
+                p.skipped += 1;
+                p.done += 1;
+            } else {
                 episodes += units[i].episodes;
-                group.push(units[i]);
+                group.push((units[i], &rollouts[i]));
             }
             i += 1;
         }
-        let rollouts: Vec<RolloutParams> =
-            group.iter().map(|u| rollout_for(&u.config, spec)).collect();
         let jobs: Vec<Job<'_>> = group
             .iter()
-            .zip(&rollouts)
             .flat_map(|(u, r)| {
                 (u.first_episode..u.first_episode + u.episodes).map(move |episode| Job {
                     config: &u.config,
@@ -255,17 +296,9 @@ pub fn run_sweep_with<P: ChunkPolicy + Sync>(
                 })
             })
             .collect();
-        let results = run_jobs(
-            &jobs,
-            &spec.selector,
-            strong,
-            weak,
-            env_params,
-            lockstep,
-            &|_| {},
-        )?;
+        let results = run_jobs(&jobs, selector, strong, weak, env_params, lockstep, &|_| {})?;
         let mut results = results.into_iter();
-        for u in &group {
+        for (u, _) in &group {
             let rec = UnitRecord {
                 key: u.key(),
                 unit: *u,

@@ -30,21 +30,27 @@ fn browser() -> Option<PathBuf> {
 
 /// A real report of a tiny sweep with the scripted policy (no training): tables, figures, one GIF.
 fn make_report(dir: &Path) -> (PathBuf, usize, usize) {
-    let mut cfg = ReproduceConfig::preset("smoke").unwrap();
-    cfg.sweep.grid = Grid {
-        ah: vec![1, 3],
-        noise: vec![0.0, 1.0],
-        s: vec![1.0],
-        bins: vec![5, 12],
-        window: vec![2],
-        seeds: 2,
+    let cfg = ReproduceConfig::preset("smoke").unwrap();
+    let mut rollout = cfg.eval.rollout.clone();
+    rollout.max_steps = 30;
+    let sweep = eval::sweep::SweepSpec {
+        grid: Grid {
+            ah: vec![1, 3],
+            noise: vec![0.0, 1.0],
+            s: vec![1.0],
+            bins: vec![5, 12],
+            window: vec![2],
+            seeds: 2,
+        },
+        episodes: 1,
+        block: cfg.eval.block,
+        rollout,
+        selector: cfg.eval.selector.clone(),
     };
-    cfg.sweep.episodes = 1;
-    cfg.sweep.rollout.max_steps = 30;
     let policy = ScriptedPolicy::default();
     let mut store: Store<UnitRecord> = Store::open(&dir.join("store.jsonl")).unwrap();
     eval::sweep::run_sweep(
-        &cfg.sweep,
+        &sweep,
         Shard::ALL,
         &policy,
         &policy,
@@ -77,7 +83,7 @@ fn make_report(dir: &Path) -> (PathBuf, usize, usize) {
         preamble: vec!["Protocol: a scripted policy, **not** a reproduction.".into()],
         table1_md: asm.table1_md.clone(),
         table2_md: asm.table2_md.clone(),
-        claims: asm.claims.clone(),
+        claims_md: "| claim | verdict |\n|---|---|\n| TV-BID beats BID | **holds** |\n".into(),
         figures: asm.figures.clone(),
         gifs: vec![("a scripted push".into(), gif)],
         summaries: sums,

@@ -198,22 +198,28 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     assert!(shards.contains("--shard \"${SLURM_ARRAY_TASK_ID}/3\""));
 
     let merge = slurm::render(Job::Merge, &f, &p).unwrap();
-    let stores: Vec<String> = (0..3)
-        .map(|i| {
-            results
-                .join(format!("store-shard{i}of3.jsonl"))
-                .display()
-                .to_string()
-        })
-        .collect();
-    let merge_line = format!(
-        "{bin} merge --out {} \\\n  {} \\\n  {} \\\n  {}\n",
-        results.join("store.jsonl").display(),
-        stores[0],
-        stores[1],
-        stores[2]
-    );
-    assert!(merge.contains(&merge_line), "{merge}");
+    // One merge per stage, tuning first, then the unsharded run (selection, tuned rows, report).
+    let mut at = 0;
+    for stage in ["tuning", "test"] {
+        let stores: Vec<String> = (0..3)
+            .map(|i| {
+                results
+                    .join(format!("{stage}-shard{i}of3.jsonl"))
+                    .display()
+                    .to_string()
+            })
+            .collect();
+        let merge_line = format!(
+            "{bin} merge --out {} \\\n  {} \\\n  {} \\\n  {}\n",
+            results.join(format!("{stage}.jsonl")).display(),
+            stores[0],
+            stores[1],
+            stores[2]
+        );
+        let pos = merge.find(&merge_line).unwrap_or_else(|| panic!("{merge}"));
+        assert!(pos >= at, "tuning is merged before test:\n{merge}");
+        at = pos;
+    }
     assert!(merge.ends_with(&format!(
         "exec {bin} reproduce-table1 {common} --cached-only --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n"
     )));
@@ -484,7 +490,13 @@ fn the_job_folder_is_written_and_resubmissions_are_checked() {
     std::fs::write(paths.strong(), b"").unwrap();
     std::fs::write(paths.weak(), b"").unwrap();
     assert!(!slurm::needs_prepare(&paths));
-    std::fs::write(&f.shard_stores[0], b"").unwrap();
+    std::fs::write(&f.shard_stores[0][0], b"").unwrap();
+    let e = slurm::check_resubmission(&f, &paths, &[1])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shards 0,2 of 3"), "{e}");
+    // A shard needs both its stores (tuning and test).
+    std::fs::write(&f.shard_stores[1][0], b"").unwrap();
     let e = slurm::check_resubmission(&f, &paths, &[1])
         .unwrap_err()
         .to_string();

@@ -139,7 +139,7 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
 }
 
 #[test]
-fn records_become_a_report_with_tables_figures_and_claims() {
+fn records_become_a_report_with_tables_and_figures() {
     let s = spec();
     let path = tmp("report");
     run(&s, Shard::ALL, &path, 2, None);
@@ -150,17 +150,13 @@ fn records_become_a_report_with_tables_figures_and_claims() {
     let a = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
     assert!(a.table1_md.contains("TVD-BID") && a.table1_md.contains("SW-BID"));
     assert!(a.table2_md.contains("tv-bid(s=1,b=12)"));
-    assert_eq!(
-        a.figures.len(),
-        4,
-        "Figures 1, 2 and success vs noise at AH 1 and 3"
-    );
+    assert_eq!(a.figures.len(), 2, "Figures 1 and 2 (TVD̄ per b and CQ)");
     let input = eval::report::ReportInput {
         title: "tiny".into(),
         preamble: vec![],
         table1_md: a.table1_md.clone(),
         table2_md: a.table2_md.clone(),
-        claims: a.claims.clone(),
+        claims_md: "| claim | verdict |\n|---|---|\n| TV-BID beats BID | **holds** |\n".into(),
         figures: a.figures.clone(),
         gifs: vec![],
         summaries: sums.clone(),
