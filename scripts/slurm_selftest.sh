@@ -6,10 +6,12 @@
 # folder, then:
 #   1. runs the `smoke` preset as one process (root A);
 #   2. runs it again through sbatch/squeue (root B): a prepare job (demonstrations + training), a 3-task
-#      job array (the sweep's shards) and the merge + report job, with `--slurm --shards 3 --wait`;
-#   3. checks that tables.json, summaries.json and the store's records are byte-identical to step 1's;
-#   4. damages shard 1 (drops half its records and leaves a torn line, deletes the merged store and the
-#      report), resubmits that one array task with `--tasks 1 --wait`, and checks again.
+#      job array (shards of the tuning sweep and of the test rows that do not depend on tuning) and the
+#      merge + report job (merges each stage, selects, runs the tuned rows), with
+#      `--slurm --shards 3 --wait`;
+#   3. checks that tables.json, summaries.json and both stores' records are byte-identical to step 1's;
+#   4. damages shard 1 (drops half its tuning records and leaves a torn line, deletes the merged stores
+#      and the report), resubmits that one array task with `--tasks 1 --wait`, and checks again.
 # Every daemon it started is stopped by pid on exit, and the temporary folder is removed. If anything
 # cannot be installed or started it prints why and exits non-zero: it is never skipped silently.
 #
@@ -203,20 +205,22 @@ compare() {
     for f in tables.json summaries.json; do
         cmp "$res_one/$f" "$res_multi/$f" || fail "$what: $f differs from the one-process run's"
     done
-    cmp <(sort "$res_one/store.jsonl") <(sort "$res_multi/store.jsonl") \
-        || fail "$what: the merged store's records differ from the one-process run's"
-    say "$what: tables.json, summaries.json and the $(wc -l < "$res_multi/store.jsonl") store records are byte-identical to the one-process run's"
+    for st in tuning test; do
+        cmp <(sort "$res_one/$st.jsonl") <(sort "$res_multi/$st.jsonl") \
+            || fail "$what: the merged $st store's records differ from the one-process run's"
+    done
+    say "$what: tables.json, summaries.json and the $(cat "$res_multi"/tuning.jsonl "$res_multi"/test.jsonl | wc -l) store records are byte-identical to the one-process run's"
 }
 compare "3-task array + merge"
 
 # ---- 5. Resume one failed task alone ----
-shard1="$res_multi/store-shard1of3.jsonl"
+shard1="$res_multi/tuning-shard1of3.jsonl"
 total=$(wc -l < "$shard1")
 keep=$((total / 2))
 head -n "$keep" "$shard1" > "$tmp/shard1.part"
 printf '{"torn' >> "$tmp/shard1.part"
 mv "$tmp/shard1.part" "$shard1"
-rm -f "$res_multi/store.jsonl" "$res_multi/tables.json" "$res_multi/summaries.json"
+rm -f "$res_multi/tuning.jsonl" "$res_multi/test.jsonl" "$res_multi/tables.json" "$res_multi/summaries.json"
 t3=$(date +%s.%N)
 timeout 600 "$bin" reproduce-table1 --preset smoke --root "$multi" --slurm --shards 3 \
     --cpus-per-task "${SLURM_SELFTEST_CPUS:-1}" --time 30 --tasks 1 --wait --poll-seconds 1 \

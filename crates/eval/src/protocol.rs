@@ -50,6 +50,7 @@ impl Stage {
 
 /// Size and first reset seed of one stage.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StageParams {
     /// Reset seed of seed 0, episode 0.
     pub base: u64,
@@ -61,6 +62,7 @@ pub struct StageParams {
 
 /// The layout of both stages, unchecked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ProtocolParams {
     /// Reset seeds between consecutive evaluation seeds' first episodes.
     pub stride: u64,
