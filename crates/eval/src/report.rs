@@ -1,7 +1,8 @@
 //! The reproduction report: `report.md`, a self-contained `report.html`, and CSV/JSON of every number.
 //!
 //! The HTML embeds its figures (SVG inline) and rollout GIFs (base64), so the one file can be mailed or
-//! archived. Both documents state which of the paper's claims hold here (paired comparisons, [`crate::protocol_report`]).
+//! archived. Both documents state which of the paper's claims hold here (the paired comparisons of
+//! [`crate::protocol_report`]).
 
 use serde::Serialize;
 use std::fmt::Write as _;
