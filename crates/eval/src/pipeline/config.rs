@@ -211,8 +211,9 @@ fn eta_rows() -> Vec<SelectorSpec> {
 const TABLE1_NOISE: [f64; 3] = [0.0, 1.0, 1.5];
 const ETA_AXIS: [f64; 6] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5];
 
-/// Training steps of `quick` (placeholder until sized to reach >= 75 % vanilla success).
-pub const QUICK_TRAIN_STEPS: (usize, usize) = (2000, 20_000);
+/// Training steps (phase 1, phase 2) of `quick`: for now those of `vqbet::Params::cpu()`, a placeholder
+/// until sized to reach >= 75 % vanilla success within the preset's time budget (issue 12 §5).
+pub const QUICK_TRAIN_STEPS: (usize, usize) = (3000, 14_000);
 
 impl ReproduceConfig {
     /// `quick` (the default: a small real reproduction, 3 × 100 test episodes per cell), `smoke` (the
@@ -600,134 +601,4 @@ impl ReproduceConfig {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn presets_are_valid_and_round_trip() {
-        for name in ["quick", "smoke", "paper"] {
-            let c = ReproduceConfig::preset(name).unwrap();
-            c.check().unwrap();
-            assert_eq!(ReproduceConfig::from_toml_str(&c.to_toml()).unwrap(), c);
-        }
-        assert!(ReproduceConfig::preset("full").is_err());
-    }
-
-    #[test]
-    fn cache_keys_follow_the_stages_they_depend_on() {
-        let a = ReproduceConfig::preset("quick").unwrap();
-        let mut b = a.clone();
-        b.eval.block += 1;
-        let (pa, pb) = (a.paths(Path::new("r")), b.paths(Path::new("r")));
-        assert_eq!(pa.dataset, pb.dataset);
-        assert_eq!(pa.run_dir, pb.run_dir);
-        assert_ne!(pa.results, pb.results);
-        let mut c = a.clone();
-        c.demos.episodes += 1;
-        let pc = c.paths(Path::new("r"));
-        assert_ne!(pa.dataset, pc.dataset);
-        assert_ne!(pa.run_dir, pc.run_dir);
-        let mut d = a.clone();
-        d.demos.expert.exec_noise += 1.0;
-        assert_ne!(pa.dataset, d.paths(Path::new("r")).dataset);
-    }
-
-    #[test]
-    fn unknown_and_bad_fields_are_named() {
-        let c = ReproduceConfig::preset("quick").unwrap();
-        let text = c.to_toml().replace("[demos]", "[demos]\nepisodez = 3");
-        assert!(
-            ReproduceConfig::from_toml_str(&text)
-                .unwrap_err()
-                .to_string()
-                .contains("episodez")
-        );
-        let mut bad = c.clone();
-        bad.tuning.bins = vec![0];
-        assert!(bad.check().unwrap_err().to_string().contains("grid.bins"));
-        let mut bad = c.clone();
-        bad.protocol.test.episodes = bad.protocol.stride + 1;
-        let msg = bad.check().unwrap_err().to_string();
-        assert!(
-            msg.contains("test.episodes") && msg.contains("stride"),
-            "{msg}"
-        );
-        let mut bad = c.clone();
-        bad.test.ah = vec![2];
-        let msg = bad.check().unwrap_err().to_string();
-        assert!(msg.contains("test.ah value 2 has no tuning"), "{msg}");
-        let mut bad = c.clone();
-        bad.test.eta = vec![-1.0];
-        assert!(bad.check().unwrap_err().to_string().contains("test.eta"));
-        let mut bad = c.clone();
-        bad.demos.expert.exec_noise = -2.0;
-        let msg = bad.check().unwrap_err().to_string();
-        assert!(
-            msg.contains("demos.expert") && msg.contains("exec_noise"),
-            "{msg}"
-        );
-    }
-}
-
-#[cfg(test)]
-mod unit_tests {
-    use super::*;
-
-    #[test]
-    fn test_rows_share_the_cells_where_eta_meets_table1() {
-        let c = ReproduceConfig::preset("paper").unwrap();
-        let fixed = c.test_configs(None);
-        let keys: std::collections::BTreeSet<String> = fixed.iter().map(RunConfig::key).collect();
-        assert_eq!(keys.len(), fixed.len(), "no cell twice");
-        // Per AH: 3 Table 1 levels × fixed rows (8 at AH = 1, 7 without temporal ensembling at AH = 3)
-        // plus the 3 η levels that are not Table 1 levels × 3 η rows.
-        assert_eq!(fixed.len(), (3 * 8 + 3 * 3) + (3 * 7 + 3 * 3));
-        assert!(
-            !fixed
-                .iter()
-                .any(|c| c.ah == 3 && c.selector == SelectorSpec::TemporalEnsemble)
-        );
-        let sel = |ah, family, spec| Selection {
-            ah,
-            family,
-            spec,
-            mean_success: 0.0,
-            per_noise: vec![],
-            candidates: 1,
-            runner_up: None,
-        };
-        // A tuned TV-BID equal to the fixed paper configuration adds cells only on the η axis' levels
-        // that Table 1's rows lack; a different SW-BID adds one per level at AH = 1.
-        let sw = SelectorSpec::SwBid {
-            s: 2.0,
-            bins: 8,
-            window: 3,
-        };
-        let sels = [
-            sel(1, Family::TvBid, PAPER_TV_BID),
-            sel(3, Family::TvBid, PAPER_TV_BID),
-            sel(1, Family::SwBid, sw),
-        ];
-        let all = c.test_configs(Some(&sels));
-        assert_eq!(all.len(), fixed.len() + 2 * 3 + 6);
-        assert!(all.iter().filter(|c| c.selector == sw).all(|c| c.ah == 1));
-        // Units: seeds × blocks per configuration.
-        assert_eq!(c.test_units(None).len(), fixed.len() * 3 * 20);
-    }
-
-    #[test]
-    fn rollouts_start_from_the_stage_start_states() {
-        let c = ReproduceConfig::preset("smoke").unwrap();
-        let p = c.protocol().unwrap();
-        let u = c.tuning_units()[0];
-        assert!(Family::TvBid.contains(&u.config.selector));
-        let r = c.rollout_for(&p, Stage::Tuning, &u).unwrap();
-        assert_eq!(r.env_seed_start, 200_000 + u.seed * 200);
-        let mut v = c.test_units(None)[1];
-        let r = c.rollout_for(&p, Stage::Test, &v).unwrap();
-        assert_eq!((r.ah, r.noise.level), (v.config.ah, v.config.noise));
-        assert_eq!(r.env_seed_start, 100_000 + v.seed * 200);
-        v.seed = 9;
-        assert!(c.rollout_for(&p, Stage::Test, &v).is_err());
-    }
-}
+mod tests;
