@@ -288,38 +288,23 @@ impl<P: ChunkPolicy> Server<P> {
             s.selector.reset();
             s.prior = None;
         }
-        self.windows.clear();
-        self.windows.extend(reqs.iter().map(|r| r.window));
-        self.strong.prepare_batch(&self.windows, p.temperature)?;
-        for (b, r) in reqs.iter().enumerate() {
-            let s = self.sessions.get_mut(&r.session).expect("inserted above");
-            self.strong.draw_prepared(
-                &self.windows,
-                b,
-                p.n_samples,
-                p.temperature,
-                &mut s.rng_strong,
-                &mut s.s,
-            )?;
-        }
+        let all: Vec<&Checked> = reqs.iter().collect();
+        let (n, temp) = (p.n_samples, p.temperature);
+        let (sessions, windows) = (&mut self.sessions, &mut self.windows);
+        draw_batch(&mut self.strong, windows, &all, sessions, n, temp, |s| {
+            (&mut s.rng_strong, &mut s.s)
+        })?;
         let needs_weak = p.config.selector.needs_weak();
         let weak_reqs: Vec<&Checked> = reqs.iter().filter(|r| r.select && needs_weak).collect();
-        if !weak_reqs.is_empty() {
-            self.windows.clear();
-            self.windows.extend(weak_reqs.iter().map(|r| r.window));
-            self.weak.prepare_batch(&self.windows, p.temperature)?;
-            for (b, r) in weak_reqs.iter().enumerate() {
-                let s = self.sessions.get_mut(&r.session).expect("inserted above");
-                self.weak.draw_prepared(
-                    &self.windows,
-                    b,
-                    p.n_samples,
-                    p.temperature,
-                    &mut s.rng_weak,
-                    &mut s.w,
-                )?;
-            }
-        }
+        draw_batch(
+            &mut self.weak,
+            windows,
+            &weak_reqs,
+            sessions,
+            n,
+            temp,
+            |s| (&mut s.rng_weak, &mut s.w),
+        )?;
         let ph = self.strong.chunk_len();
         let mut out = Vec::with_capacity(reqs.len());
         for r in &reqs {
@@ -355,6 +340,33 @@ impl<P: ChunkPolicy> Server<P> {
         }
         Ok(out)
     }
+}
+
+/// One batched forward of `policy` over the windows of `reqs`, then each request's draws from the
+/// stream and into the samples that `slot` picks in its session (nothing for no requests).
+fn draw_batch<P: ChunkPolicy>(
+    policy: &mut P,
+    windows: &mut Vec<Window>,
+    reqs: &[&Checked],
+    sessions: &mut BTreeMap<String, Session>,
+    n: usize,
+    temperature: f32,
+    slot: fn(&mut Session) -> (&mut ChaCha8Rng, &mut PolicySamples),
+) -> Result<()> {
+    if reqs.is_empty() {
+        return Ok(());
+    }
+    windows.clear();
+    windows.extend(reqs.iter().map(|r| r.window));
+    policy.prepare_batch(windows, temperature)?;
+    for (b, r) in reqs.iter().enumerate() {
+        let session = sessions
+            .get_mut(&r.session)
+            .expect("sessions exist before drawing");
+        let (rng, out) = slot(session);
+        policy.draw_prepared(windows, b, n, temperature, rng, out)?;
+    }
+    Ok(())
 }
 
 /// A fresh session: its selector and its random streams, keyed by the server seed and the name.

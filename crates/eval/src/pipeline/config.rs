@@ -211,9 +211,10 @@ fn eta_rows() -> Vec<SelectorSpec> {
 const TABLE1_NOISE: [f64; 3] = [0.0, 1.0, 1.5];
 const ETA_AXIS: [f64; 6] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5];
 
-/// Training steps (phase 1, phase 2) of `quick`: for now those of `vqbet::Params::cpu()`, a placeholder
-/// until sized to reach >= 75 % vanilla success within the preset's time budget (issue 12 §5).
-pub const QUICK_TRAIN_STEPS: (usize, usize) = (3000, 14_000);
+/// Training steps (phase 1, phase 2) of `quick`: the `cpu` recipe's full phase 1 (the codebook; ≈ 1 min,
+/// and fewer steps cost closed-loop success: 1000 steps gave 16 % vanilla) and a shorter phase 2 (its
+/// cosine schedule ends with it), sized to the preset's 15-minute budget on 2 cores (issue 12 §5).
+pub const QUICK_TRAIN_STEPS: (usize, usize) = (3000, 8000);
 
 impl ReproduceConfig {
     /// `quick` (the default: a small real reproduction, 3 × 100 test episodes per cell), `smoke` (the
@@ -290,7 +291,8 @@ impl ReproduceConfig {
     }
 
     /// The default: 200 demonstrations, the `cpu` VQ-BeT ([`QUICK_TRAIN_STEPS`]), a small tuning grid on
-    /// 3 × 20 tuning episodes, every row on 3 × 100 test episodes.
+    /// 3 × 20 tuning episodes, every row on 3 × 100 test episodes at the paper's noise levels (the finer
+    /// η axis is `paper`'s).
     fn quick() -> Self {
         let mut train = vqbet::Params::cpu();
         (train.phase1.steps, train.phase2.steps) = QUICK_TRAIN_STEPS;
@@ -322,7 +324,7 @@ impl ReproduceConfig {
                 ah: vec![1, 3],
                 noise: TABLE1_NOISE.to_vec(),
                 tuned: true,
-                eta: ETA_AXIS.to_vec(),
+                eta: TABLE1_NOISE.to_vec(),
                 rows: table1_rows(),
                 eta_rows: eta_rows(),
             },

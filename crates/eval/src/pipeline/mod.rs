@@ -228,6 +228,26 @@ fn sweep_stage(
     Ok((store, p))
 }
 
+/// Records a sweep stage's run; the interruption outcome if it did not finish.
+fn finish_sweep(
+    stages: &mut Vec<StageRun>,
+    stage: &'static str,
+    started: Instant,
+    p: &Progress,
+) -> Option<Outcome> {
+    stages.push(StageRun {
+        stage,
+        cached: p.skipped == p.total,
+        units_run: p.done - p.skipped,
+        seconds: started.elapsed().as_secs_f64(),
+    });
+    (p.done < p.total).then_some(Outcome::Interrupted {
+        stage,
+        done: p.done,
+        total: p.total,
+    })
+}
+
 /// Runs the reproduction `cfg` under `root` (data/, runs/, results/); see the module docs.
 pub fn reproduce(
     cfg: &ReproduceConfig,
@@ -410,22 +430,8 @@ pub fn reproduce(
         opts,
         obs,
     )?;
-    stages.push(StageRun {
-        stage: "tuning",
-        cached: p.skipped == p.total,
-        units_run: p.done - p.skipped,
-        seconds: t.elapsed().as_secs_f64(),
-    });
-    if p.done < p.total {
-        return done(
-            &paths,
-            stages,
-            Outcome::Interrupted {
-                stage: "tuning",
-                done: p.done,
-                total: p.total,
-            },
-        );
+    if let Some(stopped) = finish_sweep(&mut stages, "tuning", t, &p) {
+        return done(&paths, stages, stopped);
     }
 
     // Stage 4: selection (not in a shard: it needs every tuning unit).
@@ -462,22 +468,8 @@ pub fn reproduce(
         opts,
         obs,
     )?;
-    stages.push(StageRun {
-        stage: "test",
-        cached: p.skipped == p.total,
-        units_run: p.done - p.skipped,
-        seconds: t.elapsed().as_secs_f64(),
-    });
-    if p.done < p.total {
-        return done(
-            &paths,
-            stages,
-            Outcome::Interrupted {
-                stage: "test",
-                done: p.done,
-                total: p.total,
-            },
-        );
+    if let Some(stopped) = finish_sweep(&mut stages, "test", t, &p) {
+        return done(&paths, stages, stopped);
     }
     let Some((_, tuning)) = selections else {
         obs.message(&format!(
