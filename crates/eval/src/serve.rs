@@ -409,18 +409,25 @@ mod tests {
     use crate::grid::SelectorSpec;
     use crate::policy::ScriptedPolicy;
 
-    fn server() -> Server<ScriptedPolicy> {
-        let params = ServeParams {
+    /// Closed-loop settings for `selector` with `n` samples at `temperature`, sessions seeded by `seed`.
+    fn params(selector: SelectorSpec, n: usize, temperature: f32, seed: u64) -> ServeParams {
+        ServeParams {
             config: RunConfig {
                 ah: 1,
                 noise: 0.0,
-                selector: SelectorSpec::TvBid { s: 1.0, bins: 12 },
+                selector,
             },
             selector: bid::Params::default(),
-            n_samples: 6,
-            temperature: 1.0,
-            seed: 0,
-        };
+            n_samples: n,
+            temperature,
+            seed,
+        }
+    }
+
+    const TV_BID: SelectorSpec = SelectorSpec::TvBid { s: 1.0, bins: 12 };
+
+    fn server() -> Server<ScriptedPolicy> {
+        let params = params(TV_BID, 6, 1.0, 0);
         Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default()).unwrap()
     }
 
@@ -468,17 +475,7 @@ mod tests {
         let policy = |seed| {
             crate::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, seed)).unwrap()
         };
-        let params = ServeParams {
-            config: RunConfig {
-                ah: 1,
-                noise: 0.0,
-                selector: SelectorSpec::TvBid { s: 1.0, bins: 12 },
-            },
-            selector: bid::Params::default(),
-            n_samples: 8,
-            temperature: 0.7,
-            seed: 3,
-        };
+        let params = params(TV_BID, 8, 0.7, 3);
         Server::new(params, policy(1), policy(2)).unwrap()
     }
 
@@ -553,17 +550,7 @@ mod tests {
     #[test]
     fn smoothing_selectors_are_refused_with_the_reason() {
         for spec in [SelectorSpec::Ema, SelectorSpec::TemporalEnsemble] {
-            let params = ServeParams {
-                config: RunConfig {
-                    ah: 1,
-                    noise: 0.0,
-                    selector: spec,
-                },
-                selector: bid::Params::default(),
-                n_samples: 4,
-                temperature: 1.0,
-                seed: 0,
-            };
+            let params = params(spec, 4, 1.0, 0);
             let err = Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default())
                 .err()
                 .expect("refused");
