@@ -35,7 +35,7 @@ pub struct RolloutsArgs {
     #[arg(long)]
     episodes: Option<usize>,
     /// Lockstep batch per thread (default: eval's DEFAULT_BATCH).
-    #[arg(long, default_value_t = eval::lockstep::DEFAULT_BATCH)]
+    #[arg(long, default_value_t = eval::rollouts::lockstep::DEFAULT_BATCH)]
     batch: usize,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -97,10 +97,10 @@ fn rollouts(a: RolloutsArgs) -> Result<()> {
     let episodes = a.episodes.unwrap_or(threads * a.batch);
     anyhow::ensure!(episodes > 0, "--episodes must be > 0");
     let cfg = vqbet::Params::preset(&a.preset)?.check()?;
-    let strong = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 0))?;
-    let weak = eval::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 1))?;
+    let strong = eval::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 0))?;
+    let weak = eval::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, 1))?;
     let r =
-        eval::rollout_bench::bench_rollouts(&strong, &weak, episodes, a.batch, threads, a.reps)?;
+        eval::rollouts::bench::bench_rollouts(&strong, &weak, episodes, a.batch, threads, a.reps)?;
     crate::io::print_json(&r)
 }
 

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use eval::pipeline::demos::{make_demos, write_dataset};
+use eval::reproduce::demos::{make_demos, write_dataset};
 use pusht_sim::expert::{DemoSummary, ExpertParams};
 
 use crate::{io, progress};

@@ -4,10 +4,10 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use eval::grid::{RunConfig, SelectorSpec};
-use eval::noise::NoiseParams;
-use eval::policy::VqBetPolicy;
-use eval::rollout::RolloutParams;
+use eval::rollouts::noise::NoiseParams;
+use eval::rollouts::policy::VqBetPolicy;
+use eval::rollouts::rollout::RolloutParams;
+use eval::rollouts::spec::{RunConfig, SelectorSpec};
 use pusht_sim::EnvParams;
 
 use crate::io::print_json;
@@ -59,7 +59,7 @@ pub struct EvalArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Episodes advanced together per thread (lockstep batch; results do not depend on it).
-    #[arg(long, default_value_t = eval::lockstep::DEFAULT_BATCH)]
+    #[arg(long, default_value_t = eval::rollouts::lockstep::DEFAULT_BATCH)]
     batch: usize,
 }
 
@@ -119,7 +119,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let done = AtomicU64::new(0);
     let start = std::time::Instant::now();
     let results = pool.install(|| {
-        eval::sweep::run_episodes_with(
+        eval::rollouts::sweep::run_episodes_with(
             &config,
             &rollout,
             &bid::Params::default(),
@@ -128,7 +128,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             &strong,
             &weak,
             &EnvParams::default(),
-            eval::lockstep::Lockstep { batch: a.batch },
+            eval::rollouts::lockstep::Lockstep { batch: a.batch },
             &|r| {
                 let w =
                     wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
@@ -141,8 +141,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
     pb.finish_and_clear();
     let n = results.len() as f64;
     let successes = results.iter().filter(|r| r.success).count();
-    let mean =
-        |f: &dyn Fn(&eval::results::EpisodeResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+    let mean = |f: &dyn Fn(&eval::rollouts::records::EpisodeResult) -> f64| {
+        results.iter().map(f).sum::<f64>() / n
+    };
     let tvds: Vec<f64> = results.iter().filter_map(|r| r.mean_tvd).collect();
     print_json(&serde_json::json!({
         "success_rate": successes as f64 / n,

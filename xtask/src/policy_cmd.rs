@@ -4,8 +4,8 @@ use anyhow::{Context, Result};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
-use eval::grid::RunConfig;
-use eval::serve::{ServeParams, Server};
+use eval::rollouts::serve::{ServeParams, Server};
+use eval::rollouts::spec::RunConfig;
 
 use crate::sampling_args::SamplingArgs;
 

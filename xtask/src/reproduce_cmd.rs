@@ -1,5 +1,5 @@
 //! `cargo xtask reproduce-table1` and `cargo xtask merge`: argument parsing, progress bars and Ctrl-C
-//! around `eval::pipeline::reproduce`, which holds every stage and caching rule.
+//! around `eval::reproduce::pipeline::reproduce`, which holds every stage and caching rule.
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
@@ -7,10 +7,11 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use eval::grid::Shard;
-use eval::pipeline::{Force, Observer, Options, Outcome, ReproduceConfig};
-use eval::results::UnitRecord;
-use eval::store::Store;
+use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::pipeline::{Force, Observer, Options, Outcome};
+use eval::rollouts::records::UnitRecord;
+use eval::rollouts::spec::Shard;
+use eval::rollouts::store::Store;
 use vqbet::train::{TrainEvent, TrainObserver};
 
 use crate::progress::{bar, say};
@@ -95,7 +96,7 @@ pub struct MergeArgs {
 
 /// Runs `merge`.
 pub fn merge(a: MergeArgs) -> Result<()> {
-    let n = eval::store::merge::<UnitRecord>(&a.inputs, &a.out)?;
+    let n = eval::rollouts::store::merge::<UnitRecord>(&a.inputs, &a.out)?;
     let total = Store::<UnitRecord>::open(&a.out)?.len();
     eprintln!("merged: {n} new records, {total} in {}", a.out.display());
     Ok(())
@@ -198,7 +199,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         train: crate::train_cmd::BarObserver::new(true),
         sweep: Mutex::new(None),
     };
-    let run = eval::pipeline::reproduce(&cfg, &a.root, &opts, &mut obs)?;
+    let run = eval::reproduce::pipeline::reproduce(&cfg, &a.root, &opts, &mut obs)?;
     obs.finish();
     match run.outcome {
         Outcome::Prepared | Outcome::ShardDone => Ok(()),

@@ -1,10 +1,10 @@
 //! The sampling and selector flags that `eval` and `policy serve` share, with one default each, taken
-//! from the libraries (`eval::rollout::RolloutParams::default()`, `bid::Params::default()`), so the two
+//! from the libraries (`eval::rollouts::rollout::RolloutParams::default()`, `bid::Params::default()`), so the two
 //! commands and the `reproduce-table1` presets cannot drift apart.
 
 use anyhow::{Result, bail};
-use eval::grid::SelectorSpec;
-use eval::rollout::RolloutParams;
+use eval::rollouts::rollout::RolloutParams;
+use eval::rollouts::spec::SelectorSpec;
 
 /// Samples per decision, temperature, and the swept selector hyper-parameters.
 #[derive(clap::Args, Clone, Debug)]

@@ -1,13 +1,13 @@
 //! `cargo xtask reproduce-table1 --slurm …`: write the SLURM job folder, submit it, optionally wait.
 //!
-//! Wiring only: the scripts, the plan and the queue polling are `eval::slurm`.
+//! Wiring only: the scripts, the plan and the queue polling are `eval::reproduce::slurm`.
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use eval::pipeline::ReproduceConfig;
-use eval::slurm::{self, Job, JobFolder, JobRecord, SlurmParams, System};
+use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::slurm::{self, Job, JobFolder, JobRecord, SlurmParams, System};
 
 /// The `--slurm` flags of `reproduce-table1`.
 #[derive(clap::Args)]

@@ -145,7 +145,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let cfg = load_config(a.config.as_deref(), &a.preset)?;
     let ds = pusht_sim::dataset::PushTDataset::read(&a.data)
         .with_context(|| format!("--data {}", a.data.display()))?;
-    let demos = eval::bridge::demonstrations(&ds)?;
+    let demos = eval::reproduce::bridge::demonstrations(&ds)?;
     crate::interrupt::flag();
     let start = std::time::Instant::now();
     let mut obs = BarObserver::new(false);

@@ -6,7 +6,7 @@
 /// schema) and value, so a message can be shown to a user as is.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
-    /// An error of the `tvd` crate (grid, histogram, estimator).
+    /// An error of the `tvd` crate: its parameters (γ, b, bounds, CQ), histograms, estimators.
     #[error(transparent)]
     Tvd(#[from] tvd::Error),
     /// `decay` (ρ of backward coherence) outside `(0, 1]`.
@@ -15,30 +15,6 @@ pub enum Error {
     /// `s` (TVD sharpness) negative or not finite.
     #[error("s (TVD sharpness) must be a finite number >= 0, got {0}")]
     InvalidS(f64),
-    /// `gamma` (TVD weight decay) outside `(0, 1]`.
-    #[error("gamma must be a finite number in (0, 1], got {0}")]
-    InvalidGamma(f64),
-    /// `bins` outside `1..=tvd::MAX_BINS`.
-    #[error("bins must be in 1..={max}, got {bins}")]
-    InvalidBins {
-        /// Value given.
-        bins: usize,
-        /// Largest accepted value.
-        max: usize,
-    },
-    /// `bounds` of one axis not finite or empty.
-    #[error("bounds of axis {axis} must be finite with lo < hi, got [{lo}, {hi}]")]
-    InvalidBounds {
-        /// 0 for x, 1 for y.
-        axis: usize,
-        /// Lower bound given.
-        lo: f64,
-        /// Upper bound given.
-        hi: f64,
-    },
-    /// `window` (CQ) is zero.
-    #[error("window (CQ) must be >= 1, got {0}")]
-    InvalidWindow(usize),
     /// `sigma` (fixed BID mix) outside `[0, 1]`.
     #[error("sigma (fixed mix of the bid selector) must be in [0, 1], got {0}")]
     InvalidSigma(f64),

@@ -305,22 +305,10 @@ impl Params {
         if !(p.s.is_finite() && p.s >= 0.0) {
             return Err(Error::InvalidS(p.s));
         }
-        if !unit_open_closed(p.gamma) {
-            return Err(Error::InvalidGamma(p.gamma));
-        }
-        if p.bins == 0 || p.bins > tvd::MAX_BINS {
-            return Err(Error::InvalidBins {
-                bins: p.bins,
-                max: tvd::MAX_BINS,
-            });
-        }
-        let grid = tvd::Grid::new(p.bins, p.bounds[0], p.bounds[1]).map_err(|e| match e {
-            tvd::Error::InvalidBounds { axis, lo, hi } => Error::InvalidBounds { axis, lo, hi },
-            other => Error::Tvd(other),
-        })?;
-        if p.window == 0 {
-            return Err(Error::InvalidWindow(p.window));
-        }
+        // γ, b, the bounds and CQ are the TVD estimator's parameters: `tvd` checks them.
+        tvd::check_gamma(p.gamma)?;
+        let grid = tvd::Grid::new(p.bins, p.bounds[0], p.bounds[1])?;
+        tvd::check_window(p.window)?;
         if !(p.sigma.is_finite() && (0.0..=1.0).contains(&p.sigma)) {
             return Err(Error::InvalidSigma(p.sigma));
         }

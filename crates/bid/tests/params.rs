@@ -40,15 +40,12 @@ fn every_bad_field_gets_its_own_error() {
         ),
         (
             Params { gamma: 0.0, ..d() },
-            Error::InvalidGamma(0.0),
+            Error::Tvd(tvd::Error::InvalidGamma(0.0)),
             "gamma",
         ),
         (
             Params { bins: 0, ..d() },
-            Error::InvalidBins {
-                bins: 0,
-                max: tvd::MAX_BINS,
-            },
+            Error::Tvd(tvd::Error::InvalidBins(0)),
             "bins",
         ),
         (
@@ -56,10 +53,10 @@ fn every_bad_field_gets_its_own_error() {
                 bins: 100_000,
                 ..d()
             },
-            Error::InvalidBins {
+            Error::Tvd(tvd::Error::TooManyBins {
                 bins: 100_000,
                 max: tvd::MAX_BINS,
-            },
+            }),
             "bins",
         ),
         (
@@ -67,16 +64,16 @@ fn every_bad_field_gets_its_own_error() {
                 bounds: [[0.0, 9.0], [512.0, 3.0]],
                 ..d()
             },
-            Error::InvalidBounds {
+            Error::Tvd(tvd::Error::InvalidBounds {
                 axis: 1,
                 lo: 9.0,
                 hi: 3.0,
-            },
+            }),
             "bounds",
         ),
         (
             Params { window: 0, ..d() },
-            Error::InvalidWindow(0),
+            Error::Tvd(tvd::Error::InvalidWindow(0)),
             "window",
         ),
         (

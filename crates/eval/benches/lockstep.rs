@@ -4,7 +4,7 @@
 //! `cargo bench -p eval --bench lockstep`. Divide by B for the cost per episode-decision.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use eval::policy::{ChunkPolicy, PolicySamples, VqBetPolicy};
+use eval::rollouts::policy::{ChunkPolicy, PolicySamples, VqBetPolicy};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;

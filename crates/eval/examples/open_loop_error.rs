@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     let temperature: f32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1e-3);
-    let demos = eval::bridge::demonstrations(&PushTDataset::read(&args[1])?)?;
+    let demos = eval::reproduce::bridge::demonstrations(&PushTDataset::read(&args[1])?)?;
     let mut policy = vqbet::Policy::load(std::path::Path::new(&args[2]))?;
     // The training code's own split, windows and padded target chunks.
     let prep = vqbet::data::Prepared::new(&demos, &policy.model().cfg)?;

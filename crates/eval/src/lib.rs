@@ -1,37 +1,24 @@
-//! Evaluation of chunked policies with BID-style selectors on Push-T (paper §4–5).
+//! Evaluation of chunked policies with BID-style selectors on Push-T (paper §4–5), in four parts that
+//! follow the data:
 //!
-//! Rollouts with any action horizon and selector, action-noise injection ([`noise`]), per-episode metrics
-//! and per-decision traces, a resumable results store ([`store`]), sweeps over the paper's grid, summary
-//! statistics ([`stats`]), and the tables, figures and reports of the reproduction.
+//! 1. [`rollouts`]: policies, selectors and noise → episodes. A policy ([`rollouts::policy::ChunkPolicy`])
+//!    and a run specification ([`rollouts::spec::RunConfig`]: AH, η, selector) give per-episode records
+//!    ([`rollouts::records::EpisodeResult`]), batched in lockstep and appended to a resumable store.
+//! 2. [`protocol`]: records → decisions. Start states of the tuning and test stages, summaries and paired
+//!    statistics, the tuning-only selection of one configuration per loop mode, and the paper's claims
+//!    with their verdicts.
+//! 3. [`report`]: decisions → documents. Tables, figures, GIFs, Markdown, HTML, CSV and JSON.
+//! 4. [`reproduce`]: a configuration → everything above, cached. The `reproduce-table1` pipeline
+//!    (demonstrations, training, both sweep stages, selection, report), its presets and SLURM jobs.
+//!
+//! Each part uses only the parts before it (a tidy test checks the imports).
 //!
 #![doc = include_str!("../README.md")]
 
-pub mod assemble;
-pub mod bridge;
 pub mod error;
-pub mod figures;
-pub mod grid;
-pub mod lockstep;
-pub mod media;
-pub mod noise;
-pub mod noise_size;
-pub mod paired;
-pub mod paper;
-pub mod pipeline;
-pub mod policy;
 pub mod protocol;
-pub mod protocol_report;
 pub mod report;
-pub mod results;
-pub mod rng;
-pub mod rollout;
-pub mod rollout_bench;
-pub mod selection;
-pub mod serve;
-pub mod slurm;
-pub mod stats;
-pub mod store;
-pub mod sweep;
-pub mod tables;
+pub mod reproduce;
+pub mod rollouts;
 
 pub use error::{EvalError, Result};

@@ -1,13 +1,13 @@
 //! Lockstep contracts: records do not depend on the batch size, on which episodes share a batch, or on
-//! the thread count, and equal the one-episode-at-a-time path ([`eval::rollout::run_episode`]).
+//! the thread count, and equal the one-episode-at-a-time path ([`eval::rollouts::rollout::run_episode`]).
 
-use eval::grid::{RunConfig, SelectorSpec};
-use eval::lockstep::{Job, Lockstep, run_jobs};
-use eval::noise::NoiseParams;
-use eval::policy::VqBetPolicy;
-use eval::results::EpisodeResult;
-use eval::rollout::{RolloutParams, Scratch, run_episode};
-use eval::sweep::build_selector;
+use eval::rollouts::lockstep::{Job, Lockstep, run_jobs};
+use eval::rollouts::noise::NoiseParams;
+use eval::rollouts::policy::VqBetPolicy;
+use eval::rollouts::records::EpisodeResult;
+use eval::rollouts::rollout::{RolloutParams, Scratch, run_episode};
+use eval::rollouts::spec::{RunConfig, SelectorSpec};
+use eval::rollouts::sweep::build_selector;
 use pusht_sim::{EnvParams, PushTEnv};
 
 fn policies() -> (VqBetPolicy, VqBetPolicy) {

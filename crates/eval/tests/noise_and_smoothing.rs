@@ -1,16 +1,16 @@
 //! Rollout contracts of issue 12: common random numbers (noise draws keyed by (seed, episode, index),
 //! shared by every selector and independent of the sampling streams), the recorded noise size, and the
 //! `ema` / `temporal-ensemble` baselines against a direct composition of `bid::Ema` /
-//! `bid::TemporalEnsemble` with `eval::noise::ActionNoise`.
+//! `bid::TemporalEnsemble` with `eval::rollouts::noise::ActionNoise`.
 
 use bid::{Ema, EmaParams, EnsembleParams, TemporalEnsemble};
-use eval::grid::{RunConfig, SelectorSpec};
-use eval::noise::{ActionNoise, NoiseParams, ar1_innovation, official_multiplier};
-use eval::noise_size::NoiseSize;
-use eval::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples, ScriptedPolicy};
-use eval::results::EpisodeResult;
-use eval::rollout::{Recording, RolloutParams, Scratch, run_episode};
-use eval::sweep::build_selector;
+use eval::rollouts::noise::{ActionNoise, NoiseParams, ar1_innovation, official_multiplier};
+use eval::rollouts::noise_size::NoiseSize;
+use eval::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples, ScriptedPolicy};
+use eval::rollouts::records::EpisodeResult;
+use eval::rollouts::rollout::{Recording, RolloutParams, Scratch, run_episode};
+use eval::rollouts::spec::{RunConfig, SelectorSpec};
+use eval::rollouts::sweep::build_selector;
 use pusht_sim::{EnvParams, PushTEnv};
 use rand_chacha::ChaCha8Rng;
 

@@ -1,14 +1,16 @@
-//! End-to-end test of `eval::pipeline::reproduce` on the smoke preset: from nothing to the report, an
+//! End-to-end test of `eval::reproduce::pipeline::reproduce` on the smoke preset: from nothing to the report, an
 //! unchanged rerun that redoes nothing, resume after interrupted sweep stages, and `--shard` + merge.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use eval::grid::Shard;
-use eval::lockstep::Lockstep;
-use eval::pipeline::{Observer, Options, Outcome, Quiet, ReproduceConfig, Run, reproduce};
-use eval::protocol::Stage;
-use eval::results::UnitRecord;
+use eval::protocol::stages::Stage;
+use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::pipeline::{Observer, Options, Outcome, Run, reproduce};
+use eval::rollouts::lockstep::Lockstep;
+use eval::rollouts::records::UnitRecord;
+use eval::rollouts::spec::Shard;
+use vqbet::train::Silent;
 use vqbet::train::TrainObserver;
 
 fn tmp(name: &str) -> PathBuf {
@@ -76,7 +78,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
     let a = tmp("a");
 
     // From nothing to the report.
-    let first = run(&cfg, &a, &Options::default(), &mut Quiet);
+    let first = run(&cfg, &a, &Options::default(), &mut Silent);
     let Outcome::Reported { report, files } = &first.outcome else {
         panic!("no report: {:?}", first.outcome);
     };
@@ -99,8 +101,8 @@ fn reproduce_runs_reuses_resumes_and_shards() {
         (Stage::Tuning, tuning_units.len()),
         (Stage::Test, all_test.len()),
     ] {
-        let store: eval::store::Store<UnitRecord> =
-            eval::store::Store::open(&paths.store(stage)).unwrap();
+        let store: eval::rollouts::store::Store<UnitRecord> =
+            eval::rollouts::store::Store::open(&paths.store(stage)).unwrap();
         assert_eq!(store.len(), n);
         for r in store.records() {
             for e in &r.episodes {
@@ -131,7 +133,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
         bytes(&paths.store(Stage::Tuning)),
         bytes(&paths.store(Stage::Test)),
     ];
-    let again = run(&cfg, &a, &Options::default(), &mut Quiet);
+    let again = run(&cfg, &a, &Options::default(), &mut Silent);
     assert!(matches!(again.outcome, Outcome::Reported { .. }));
     for s in &again.stages[..4] {
         assert!(s.cached && s.units_run == 0, "{s:?} was redone");
@@ -167,7 +169,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
             assert!(done >= 3 && done < total, "{done}/{total}");
             assert!(r.stages[0].cached && r.stages[1].cached);
         }
-        let r = run(&cfg, &b, &slow, &mut Quiet);
+        let r = run(&cfg, &b, &slow, &mut Silent);
         assert!(matches!(r.outcome, Outcome::Reported { .. }));
         assert!(r.stages[2].cached, "tuning was complete");
     });
@@ -187,7 +189,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
             cached_only: true,
             ..Options::default()
         };
-        let r = run(&cfg, &c, &opts, &mut Quiet);
+        let r = run(&cfg, &c, &opts, &mut Silent);
         assert!(matches!(r.outcome, Outcome::ShardDone), "{:?}", r.outcome);
     }
     let pc = cfg.paths(&c);
@@ -195,13 +197,13 @@ fn reproduce_runs_reuses_resumes_and_shards() {
         let inputs: Vec<PathBuf> = (0..2)
             .map(|index| pc.shard_store(stage, Shard { index, count: 2 }))
             .collect();
-        eval::store::merge::<UnitRecord>(&inputs, &pc.store(stage)).unwrap();
+        eval::rollouts::store::merge::<UnitRecord>(&inputs, &pc.store(stage)).unwrap();
     }
     assert_eq!(
         sorted_lines(&pc.store(Stage::Tuning)),
         sorted_lines(&paths.store(Stage::Tuning))
     );
-    let r = run(&cfg, &c, &Options::default(), &mut Quiet);
+    let r = run(&cfg, &c, &Options::default(), &mut Silent);
     assert!(
         matches!(r.outcome, Outcome::Reported { .. }),
         "{:?}",

@@ -7,15 +7,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::AtomicBool;
 
-use eval::grid::{Grid, Shard};
-use eval::pipeline::ReproduceConfig;
-use eval::policy::ScriptedPolicy;
-use eval::results::{UnitRecord, summarise};
-use eval::rollout::Recording;
-use eval::store::Store;
-use pusht_sim::{EnvParams, PushTEnv};
+use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::pipeline::{Outcome, reproduce};
 
 fn browser() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("CHROMIUM") {
@@ -28,75 +22,43 @@ fn browser() -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
-/// A real report of a tiny sweep with the scripted policy (no training): tables, figures, one GIF.
+/// The `smoke` preset's report, from nothing: (report.html, figures, GIFs) as `report.md` lists them.
 fn make_report(dir: &Path) -> (PathBuf, usize, usize) {
     let cfg = ReproduceConfig::preset("smoke").unwrap();
-    let mut rollout = cfg.eval.rollout.clone();
-    rollout.max_steps = 30;
-    let sweep = eval::sweep::SweepSpec {
-        grid: Grid {
-            ah: vec![1, 3],
-            noise: vec![0.0, 1.0],
-            s: vec![1.0],
-            bins: vec![5, 12],
-            window: vec![2],
-            seeds: 2,
-        },
-        episodes: 1,
-        block: cfg.eval.block,
-        rollout,
-        selector: cfg.eval.selector.clone(),
+    let run = reproduce(&cfg, dir, &Default::default(), &mut vqbet::train::Silent).unwrap();
+    let Outcome::Reported { files, .. } = run.outcome else {
+        panic!("no report: {:?}", run.outcome);
     };
-    let policy = ScriptedPolicy::default();
-    let mut store: Store<UnitRecord> = Store::open(&dir.join("store.jsonl")).unwrap();
-    eval::sweep::run_sweep(
-        &sweep,
-        Shard::ALL,
-        &policy,
-        &policy,
-        &EnvParams::default(),
-        &mut store,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    )
-    .unwrap();
-    let sums = summarise(store.records(), 50);
-    let asm = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
-    assert!(!asm.figures.is_empty(), "the sweep yields figures");
-
-    // One GIF of a short scripted push, recorded straight from the simulator.
-    let mut env = PushTEnv::new(EnvParams::default()).unwrap();
-    env.reset(100_000);
-    let mut rec = Recording::default();
-    rec.states.push(env.state());
-    for k in 0..12 {
-        let a = [200.0 + 5.0 * f64::from(k), 300.0];
-        env.step(a).unwrap();
-        rec.actions.push(a);
-        rec.states.push(env.state());
-    }
-    let gif = dir.join("rollout.gif");
-    std::fs::write(&gif, eval::media::episode_gif(&rec, 96).unwrap()).unwrap();
-
-    let input = eval::report::ReportInput {
-        title: "TV-BID reproduction — preset `browser-test`".into(),
-        preamble: vec!["Protocol: a scripted policy, **not** a reproduction.".into()],
-        table1_md: asm.table1_md.clone(),
-        table2_md: asm.table2_md.clone(),
-        claims_md: "| claim | verdict |\n|---|---|\n| TV-BID beats BID | **holds** |\n".into(),
-        figures: asm.figures.clone(),
-        gifs: vec![("a scripted push".into(), gif)],
-        summaries: sums,
-        sections: vec![],
-        config_text: cfg.to_toml(),
-        version: "test".into(),
-    };
-    let files = eval::report::write(&input, dir).unwrap();
-    (files.html, asm.figures.len(), 1)
+    let md = std::fs::read_to_string(&files.markdown).unwrap();
+    let figures = md.matches("([SVG](").count();
+    let gifs = md.matches(".gif)").count();
+    assert!(
+        figures > 0 && gifs > 0,
+        "the smoke report has figures and GIFs"
+    );
+    (files.html, figures, gifs)
 }
 
-/// Appended to a copy of the page: after load, writes what rendered into the document title, which
-/// `--dump-dom` prints.
+/// Markdown syntax that must not reach the page as text (headings, list items, emphasis, code
+/// marks, table rules).
+fn raw_markdown(text: &str) -> Vec<String> {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| {
+            l.starts_with('#')
+                || l.starts_with("- ")
+                || l.starts_with("* ")
+                || l.contains("**")
+                || l.contains('`')
+                || l.contains("|---")
+        })
+        .map(str::to_string)
+        .collect()
+}
+
+/// Appended to a copy of the page: after load, writes what rendered into the document title and the
+/// page's visible text (the configuration's `<pre>` block left out) into a `<textarea id="probe-text">`,
+/// both of which `--dump-dom` prints.
 const PROBE: &str = r#"<script>
 window.addEventListener('load', () => {
   const imgs = [...document.images];
@@ -104,7 +66,13 @@ window.addEventListener('load', () => {
   const svgs = [...document.querySelectorAll('figure svg')];
   const sized = svgs.filter(s => { const r = s.getBoundingClientRect(); return r.width > 0 && r.height > 0; }).length;
   const h2 = [...document.querySelectorAll('h2')].map(h => h.textContent).join('|');
-  document.title = `PROBE imgs=${imgs.length} broken=${broken} svgs=${svgs.length} sized=${sized} tables=${document.querySelectorAll('table').length} h2=${h2}`;
+  document.querySelectorAll('pre').forEach(p => p.remove());
+  const text = document.body.innerText;
+  const out = document.createElement('textarea');
+  out.id = 'probe-text';
+  out.textContent = text;
+  document.body.appendChild(out);
+  document.title = `PROBE imgs=${imgs.length} broken=${broken} svgs=${svgs.length} sized=${sized} tables=${document.querySelectorAll('table').length} lists=${document.querySelectorAll('ul li').length} h3=${document.querySelectorAll('h3').length} h2=${h2}`;
 });
 </script>"#;
 
@@ -179,4 +147,17 @@ fn report_html_renders_in_headless_chromium() {
     assert_eq!(field(title, "sized"), n_figures.to_string(), "{title}");
     assert_eq!(field(title, "imgs"), n_gifs.to_string(), "{title}");
     assert_eq!(field(title, "broken"), "0", "{title}");
+    // Headings and lists of the Markdown became elements, and no Markdown syntax shows as text.
+    assert!(field(title, "h3").parse::<usize>().unwrap() >= 1, "{title}");
+    assert!(
+        field(title, "lists").parse::<usize>().unwrap() >= 1,
+        "{title}"
+    );
+    let text = dom
+        .split("<textarea id=\"probe-text\">")
+        .nth(1)
+        .and_then(|t| t.split("</textarea>").next())
+        .expect("the probe wrote the page text");
+    let raw = raw_markdown(text);
+    assert!(raw.is_empty(), "raw Markdown on the page: {raw:#?}");
 }

@@ -1,12 +1,12 @@
-//! `eval::slurm` without SLURM: flag checks, sbatch scripts, the submission plan through a fake runner,
+//! `eval::reproduce::slurm` without SLURM: flag checks, sbatch scripts, the submission plan through a fake runner,
 //! and parsing real `squeue` / `scontrol show job -o` answers.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use eval::pipeline::ReproduceConfig;
-use eval::slurm::{
+use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::slurm::{
     self, Job, JobFolder, JobId, Output, QueueEntry, Runner, SlurmParams, Submitted,
     ValidSlurmParams,
 };

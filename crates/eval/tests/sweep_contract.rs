@@ -2,12 +2,12 @@
 
 use std::sync::atomic::AtomicBool;
 
-use eval::grid::{Grid, Shard};
-use eval::policy::ScriptedPolicy;
-use eval::results::UnitRecord;
-use eval::rollout::RolloutParams;
-use eval::store::{Store, merge};
-use eval::sweep::{SweepSpec, run_sweep};
+use eval::rollouts::policy::ScriptedPolicy;
+use eval::rollouts::records::UnitRecord;
+use eval::rollouts::rollout::RolloutParams;
+use eval::rollouts::spec::{Grid, Shard};
+use eval::rollouts::store::{Store, merge};
+use eval::rollouts::sweep::{SweepSpec, run_sweep};
 use pusht_sim::EnvParams;
 
 /// A small grid: AH ∈ {1, 3}, η ∈ {0, 1.5}, two s, two b, CQ ∈ {1, 2}, two seeds, 3 episodes of 40 steps.
@@ -136,37 +136,4 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
     std::fs::write(&part, bytes).unwrap();
     run(&s, Shard::ALL, &part, 1, None);
     assert_eq!(records(&part), records(&full));
-}
-
-#[test]
-fn records_become_a_report_with_tables_and_figures() {
-    let s = spec();
-    let path = tmp("report");
-    run(&s, Shard::ALL, &path, 2, None);
-    let recs = records(&path);
-    let sums = eval::results::summarise(&recs, 200);
-    assert_eq!(sums.len(), s.grid.configs().len());
-    let dir = path.parent().unwrap().join("out");
-    let a = eval::assemble::assemble(&sums, 12, &dir.join("figures")).unwrap();
-    assert!(a.table1_md.contains("TVD-BID") && a.table1_md.contains("SW-BID"));
-    assert!(a.table2_md.contains("tv-bid(s=1,b=12)"));
-    assert_eq!(a.figures.len(), 2, "Figures 1 and 2 (TVD̄ per b and CQ)");
-    let input = eval::report::ReportInput {
-        title: "tiny".into(),
-        preamble: vec![],
-        table1_md: a.table1_md.clone(),
-        table2_md: a.table2_md.clone(),
-        claims_md: "| claim | verdict |\n|---|---|\n| TV-BID beats BID | **holds** |\n".into(),
-        figures: a.figures.clone(),
-        gifs: vec![],
-        summaries: sums.clone(),
-        sections: vec![],
-        config_text: String::new(),
-        version: "test".into(),
-    };
-    let files = eval::report::write(&input, &dir).unwrap();
-    let html = std::fs::read_to_string(files.html).unwrap();
-    assert!(html.contains("<svg") && html.contains("Which of the paper"));
-    let csv = std::fs::read_to_string(files.csv).unwrap();
-    assert_eq!(csv.lines().count(), sums.len() + 1);
 }

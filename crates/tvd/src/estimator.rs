@@ -98,6 +98,14 @@ pub struct Estimator {
     weights: Vec<f64>,
 }
 
+/// Checks that the sliding window length CQ is at least 1.
+pub fn check_window(window: usize) -> Result<()> {
+    if window == 0 {
+        return Err(Error::InvalidWindow(window));
+    }
+    Ok(())
+}
+
 impl Estimator {
     /// An estimator on `grid` with decay `gamma ∈ (0, 1]` ([`Error::InvalidGamma`] otherwise).
     pub fn new(grid: Grid, gamma: f64) -> Result<Self> {
@@ -175,9 +183,7 @@ impl Estimator {
         curr: Chunks<'_>,
         window: usize,
     ) -> Result<Estimate<'_>> {
-        if window == 0 {
-            return Err(Error::InvalidWindow(window));
-        }
+        check_window(window)?;
         if curr.is_empty() {
             return Err(Error::EmptySamples("current sample set"));
         }

@@ -48,7 +48,7 @@ mod weights;
 pub use chunks::Chunks;
 pub use divergence::tvd;
 pub use error::{Error, Result};
-pub use estimator::{Estimate, Estimator, NoOverlap, Overlap};
+pub use estimator::{Estimate, Estimator, NoOverlap, Overlap, check_window};
 pub use grid::{Grid, MAX_BINS, PUSHT_HI, PUSHT_LO};
 pub use histogram::Histogram;
 pub use history::{History, PastSamples};

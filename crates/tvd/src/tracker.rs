@@ -11,7 +11,7 @@
 //! assert_eq!(t.observe(Chunks::new(&a, 1, 5).unwrap()).unwrap().mean(), Some(0.0)); // nothing moved
 //! ```
 
-use crate::{Chunks, Error, Estimate, Estimator, Grid, History, PastSamples, Result};
+use crate::{Chunks, Error, Estimate, Estimator, Grid, History, PastSamples, Result, check_window};
 
 /// Pairwise TVD (TV-BID) between each decision's set and the previous decision's set.
 #[derive(Clone, Debug)]
@@ -60,9 +60,7 @@ pub struct WindowTracker {
 impl WindowTracker {
     /// A tracker on `grid` with decay `gamma` over the last `window >= 1` sets.
     pub fn new(grid: Grid, gamma: f64, window: usize) -> Result<Self> {
-        if window == 0 {
-            return Err(Error::InvalidWindow(window));
-        }
+        check_window(window)?;
         Ok(Self {
             estimator: Estimator::new(grid, gamma)?,
             window,

@@ -1,0 +1,261 @@
+//! The reproduction's report stage: protocol text, tuned Table 1, paired claims, grid sensitivity,
+//! success vs η, the executed noise's size, Table 2, Figures 1–2 and rollout GIFs.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use pusht_sim::{EnvParams, PushTEnv};
+
+use crate::error::Result;
+use crate::protocol::claims::{self, ProtocolReport, ReportParams};
+use crate::protocol::paired::PairedParams;
+use crate::protocol::selection::Family;
+use crate::protocol::stages::{Protocol, Stage};
+use crate::protocol::summary::summarise;
+use crate::report::document::{ReportFiles, ReportInput, write_atomic};
+use crate::report::success_figure::success_vs_noise_figures;
+use crate::report::tables;
+use crate::report::tables::noise_size_markdown;
+use crate::reproduce::config::{Paths, ReproduceConfig};
+use crate::reproduce::pipeline::StageRun;
+use crate::rollouts::noise_size::noise_size_table;
+use crate::rollouts::policy::VqBetPolicy;
+use crate::rollouts::records::UnitRecord;
+use crate::rollouts::rollout::{Recording, Scratch, run_episode};
+use crate::rollouts::spec::{RunConfig, SelectorSpec};
+
+/// The protocol paragraph: what was trained, the two stages' start states, the statistics.
+fn protocol_text(cfg: &ReproduceConfig, demos: (usize, usize)) -> String {
+    let p = &cfg.protocol;
+    let r = &cfg.eval.rollout;
+    format!(
+        "Protocol: VQ-BeT trained on {} expert demonstrations ({} steps). Start states: the diffusion_policy \
+         legacy reset; *tuning* seed k, episode i uses reset seed {} + k·{} + i ({} seeds × {} episodes), \
+         *test* seed k uses {} + k·{} + i ({} seeds × {} episodes), so every seed has its own start states \
+         and the two stages never share one. Per loop mode (AH) one TV-BID configuration and (AH = 1) one \
+         SW-BID configuration are chosen on the tuning episodes, with the best success averaged over the \
+         noise levels (the paper's rule, §5); every Table 1 row is then measured on the test episodes. \
+         Within a seed every selector starts from the same start states (paired comparisons). N = {} \
+         strong + {} weak samples per decision at temperature {}, success = coverage > 0.95 within {} \
+         steps, action noise: {}. ± is the sample std over seeds (ddof = 1, as the paper's); brackets are \
+         95 % bootstrap intervals over episodes.",
+        demos.0,
+        demos.1,
+        p.tuning.base,
+        p.stride,
+        p.tuning.seeds,
+        p.tuning.episodes,
+        p.test.base,
+        p.stride,
+        p.test.seeds,
+        p.test.episodes,
+        r.n_samples,
+        r.n_weak,
+        r.temperature,
+        r.max_steps,
+        r.noise.scheme,
+    )
+}
+
+/// Records test episode 0 of seed 0 of vanilla and of the tuned TV-BID at the highest Table 1 noise,
+/// first AH, as GIFs in `dir`.
+fn gifs(
+    cfg: &ReproduceConfig,
+    protocol: &Protocol,
+    report: &ProtocolReport,
+    policies: &(VqBetPolicy, VqBetPolicy),
+    dir: &std::path::Path,
+) -> Result<Vec<(String, PathBuf)>> {
+    let noise = cfg.test.noise.iter().copied().fold(0.0, f64::max);
+    let ah = cfg.test.ah[0];
+    let mut picks = vec![SelectorSpec::Random];
+    picks.extend(
+        report
+            .selections
+            .iter()
+            .find(|s| s.ah == ah && s.family == Family::TvBid)
+            .map(|s| s.spec),
+    );
+    let mut out = Vec::new();
+    for sel in picks.into_iter().take(cfg.report.gifs) {
+        let config = RunConfig {
+            ah,
+            noise,
+            selector: sel,
+        };
+        let unit = crate::rollouts::spec::WorkUnit {
+            config,
+            seed: 0,
+            first_episode: 0,
+            episodes: 1,
+        };
+        let rollout = cfg.rollout_for(protocol, Stage::Test, &unit)?;
+        let mut env = PushTEnv::new(EnvParams::default())?;
+        let mut selector = crate::rollouts::sweep::build_selector(&config, &cfg.eval.selector)?;
+        let (mut s, mut w) = (policies.0.clone(), policies.1.clone());
+        let mut rec = Recording::default();
+        let r = run_episode(
+            &mut env,
+            &mut s,
+            Some(&mut w),
+            selector.as_mut(),
+            &rollout,
+            0,
+            0,
+            &mut Scratch::default(),
+            Some(&mut rec),
+        )?;
+        let bytes = crate::report::media::episode_gif(&rec, 192)?;
+        let path = dir.join(format!("rollout-{}.gif", sel.name()));
+        write_atomic(&path, &bytes)?;
+        out.push((
+            format!(
+                "{} at AH = {ah}, η = {noise}, test episode 0 of seed 0 (reset seed {}): {} after {} steps, max coverage {:.2}",
+                sel.label(),
+                r.env_seed,
+                if r.success { "success" } else { "failure" },
+                r.steps,
+                r.max_coverage
+            ),
+            path,
+        ));
+    }
+    Ok(out)
+}
+
+/// Builds and writes the report into the results folder; returns its content and files. `tuning` and
+/// `test` are the configured units' records in canonical order (so the output does not depend on the
+/// order shards were merged in).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn write(
+    cfg: &ReproduceConfig,
+    paths: &Paths,
+    protocol: &Protocol,
+    tuning: &[UnitRecord],
+    test: &[UnitRecord],
+    policies: &(VqBetPolicy, VqBetPolicy),
+    stages: &[StageRun],
+    version: &str,
+) -> Result<(ProtocolReport, ReportFiles)> {
+    let dir = &paths.results;
+    let fig_dir = dir.join("figures");
+    let params = ReportParams {
+        bootstrap_resamples: cfg.report.bootstrap,
+        paired: PairedParams {
+            resamples: cfg.report.paired_bootstrap,
+            ..PairedParams::default()
+        },
+    };
+    let table1_records: Vec<UnitRecord> = test
+        .iter()
+        .filter(|r| cfg.in_table1(&r.unit.config))
+        .cloned()
+        .collect();
+    let pr = claims::build(tuning, &table1_records, protocol, &params)?;
+
+    let mut figures = Vec::new();
+    for r in success_vs_noise_figures(&pr, test, &fig_dir, cfg.report.bootstrap)? {
+        let ah = r
+            .svg
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .and_then(|s| s.strip_prefix("success_vs_noise_ah"))
+            .unwrap_or("?")
+            .to_string();
+        figures.push((
+            format!(
+                "Success vs noise η at AH = {ah} on test episodes (mean over seeds, 95 % bootstrap bands over episodes)"
+            ),
+            r,
+        ));
+    }
+    // Figures 1–2 (TVD̄ per b and CQ) need the grid over b and CQ: the tuning records.
+    let tuning_sums = summarise(tuning, cfg.report.bootstrap);
+    figures.extend(
+        crate::report::tvd_figures::tvd_figures(&tuning_sums, cfg.report.bins, &fig_dir)?
+            .into_iter()
+            .map(|(c, r)| (format!("{c} (tuning episodes)"), r)),
+    );
+
+    let test_sums = summarise(&table1_records, cfg.report.bootstrap);
+    let table2 = tables::table2(&test_sums, cfg.report.bins);
+    let noise_rows = noise_size_table(test.iter().flat_map(|r| {
+        r.episodes.iter().filter_map(move |e| {
+            e.noise_size
+                .map(|n| (r.unit.config.ah, r.unit.config.noise, n))
+        })
+    }));
+    let noise_md = if noise_rows.is_empty() {
+        "Not recorded by these episodes (the rollout fills it per episode).".to_string()
+    } else {
+        noise_size_markdown(&noise_rows)
+    };
+    let gifs = gifs(cfg, protocol, &pr, policies, dir)?;
+
+    let ds = pusht_sim::dataset::PushTDataset::read(&paths.dataset)?;
+    let mut preamble = Vec::new();
+    if !cfg.report.meaningful {
+        preamble.push(format!(
+            "**Preset `{}`: a test of the whole pipeline with a tiny model and a handful of episodes. Its numbers are NOT meaningful; run `cargo xtask reproduce-table1` (preset `quick`) or `--preset paper` for a reproduction.**",
+            cfg.preset
+        ));
+    }
+    preamble.push(protocol_text(cfg, (ds.num_episodes(), ds.len())));
+    let mut timing =
+        String::from("| stage | cached | units run | wall time (s) |\n|---|---|---|---|\n");
+    for s in stages {
+        writeln!(
+            timing,
+            "| {} | {} | {} | {:.1} |",
+            s.stage,
+            if s.cached { "yes" } else { "no" },
+            s.units_run,
+            s.seconds
+        )
+        .unwrap();
+    }
+    let table1_md = format!(
+        "{}\n### Configurations chosen on tuning episodes\n\n{}",
+        pr.table1_markdown(),
+        pr.selections_markdown()
+    );
+    let input = ReportInput {
+        title: format!("TV-BID reproduction — preset `{}`", cfg.preset),
+        preamble,
+        table1_md,
+        table2_md: format!(
+            "On the Table 1 test episodes.\n\n{}",
+            tables::table2_markdown(&table2)
+        ),
+        claims_md: pr.claims_markdown(),
+        figures,
+        gifs,
+        summaries: summarise(test, cfg.report.bootstrap),
+        sections: vec![
+            (
+                "Grid sensitivity (tuning episodes)".into(),
+                pr.grid_sensitivity_markdown(),
+            ),
+            (
+                "Size of the executed noise (test episodes)".into(),
+                noise_md,
+            ),
+            ("Wall time by stage (this run)".into(), timing),
+        ],
+        config_text: cfg.to_toml(),
+        version: version.to_string(),
+    };
+    let files = crate::report::document::write(&input, dir)?;
+    let tables = serde_json::json!({
+        "protocol": pr,
+        "table2": table2,
+        "noise_size": noise_rows,
+    });
+    write_atomic(
+        &dir.join("tables.json"),
+        serde_json::to_string_pretty(&tables)
+            .expect("tables serialise")
+            .as_bytes(),
+    )?;
+    Ok((pr, files))
+}

@@ -1,0 +1,304 @@
+//! Lockstep evaluation: many episodes advanced together, one batched policy forward per step.
+//!
+//! Each worker thread keeps up to `batch` episodes in flight (any mix of configurations, seeds and
+//! episodes: they share the strong and weak networks). At every environment step it gathers the
+//! observation windows of the episodes that decide now, runs one batched strong forward and one
+//! batched weak forward ([`ChunkPolicy::prepare_batch`]: for VQ-BeT, the GPT over `batch x 5` tokens as
+//! matrix-matrix products), lets every episode draw its samples from its own generators
+//! ([`ChunkPolicy::draw_prepared`]), then runs each episode's selector, noise and simulator step
+//! ([`EpisodeRun`]). Finished episodes leave the batch and the next episodes of the job list join, so
+//! the batch stays full; AH = 1 and AH = 3 episodes share a batch (those not deciding this step just
+//! step). Workers pull episodes from a shared counter.
+//!
+//! Determinism: an episode's random draws come from its own streams, and a VQ-BeT window's forward
+//! is bit-identical whatever else is in the batch (fixed per-row rounding, `vqbet::rowkernel`), so the
+//! records do not depend on the batch size, on which episodes share a batch, or on the thread count
+//! (all tested). Results are returned in job order.
+
+use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use bid::Selector;
+use pusht_sim::{EnvParams, PushTEnv};
+
+use crate::error::{EvalError, Result};
+use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::records::EpisodeResult;
+use crate::rollouts::rollout::{EpisodeRun, RolloutParams};
+use crate::rollouts::spec::RunConfig;
+use crate::rollouts::sweep::build_selector;
+
+/// Episodes per worker batch by default. On 2 cores (`cpu` preset, `cargo xtask bench rollouts
+/// --threads 2`) batches of 8 / 16 / 32 gave 8100 / 8550 / 8430 episode-steps/s (16 and 32 equal within
+/// the noise of the shared machine; 32 leaves room for larger models). Results do not depend on it.
+pub const DEFAULT_BATCH: usize = 32;
+
+/// How many episodes each worker advances together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Lockstep {
+    /// Episodes in flight per worker thread (1 = one episode at a time, the unbatched path).
+    pub batch: usize,
+}
+
+impl Default for Lockstep {
+    fn default() -> Self {
+        Self {
+            batch: DEFAULT_BATCH,
+        }
+    }
+}
+
+impl Lockstep {
+    /// Checks the batch size.
+    pub fn check(&self) -> Result<()> {
+        if self.batch == 0 {
+            return Err(EvalError::Config("batch must be >= 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// One episode to run.
+#[derive(Clone, Copy, Debug)]
+pub struct Job<'a> {
+    /// Its configuration (selector, AH, noise level).
+    pub config: &'a RunConfig,
+    /// Its rollout settings (already specialised to `config`).
+    pub rollout: &'a RolloutParams,
+    /// Evaluation seed.
+    pub seed: u64,
+    /// Episode index.
+    pub episode: usize,
+}
+
+/// Runs `jobs` in lockstep batches on the current rayon pool (one worker per thread, each with its
+/// own policy clones); returns their results in job order. `on_episode` is called from worker threads
+/// as episodes finish.
+pub fn run_jobs<P: ChunkPolicy + Sync>(
+    jobs: &[Job<'_>],
+    selector: &bid::Params,
+    strong: &P,
+    weak: &P,
+    env_params: &EnvParams,
+    lockstep: Lockstep,
+    on_episode: &(dyn Fn(&EpisodeResult) + Sync),
+) -> Result<Vec<EpisodeResult>> {
+    lockstep.check()?;
+    let ph = strong.chunk_len();
+    // Fail on bad settings before spawning work (consecutive jobs usually share a configuration).
+    for (i, j) in jobs.iter().enumerate() {
+        let same = i > 0
+            && std::ptr::eq(jobs[i - 1].config, j.config)
+            && std::ptr::eq(jobs[i - 1].rollout, j.rollout);
+        if !same {
+            j.rollout.check(ph)?;
+            build_selector(j.config, selector)?;
+        }
+    }
+    PushTEnv::new(env_params.clone())?;
+    if jobs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let threads = rayon::current_num_threads().clamp(1, jobs.len());
+    let batch = lockstep.batch.min(jobs.len().div_ceil(threads));
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let done: Mutex<Vec<(usize, EpisodeResult)>> = Mutex::new(Vec::with_capacity(jobs.len()));
+    let error: Mutex<Option<EvalError>> = Mutex::new(None);
+    let ctx = Ctx {
+        jobs,
+        selector,
+        env_params,
+        batch,
+        next: &next,
+        failed: &failed,
+        on_episode,
+    };
+    rayon::scope(|sc| {
+        for _ in 0..threads {
+            let (ctx, done, error) = (&ctx, &done, &error);
+            sc.spawn(move |_| {
+                let mut local = Vec::new();
+                let (mut s, mut w) = (strong.clone(), weak.clone());
+                let r = worker(ctx, &mut s, &mut w, &mut local);
+                done.lock().expect("no panics hold it").extend(local);
+                if let Err(e) = r {
+                    ctx.failed.store(true, Ordering::Relaxed);
+                    error.lock().expect("no panics hold it").get_or_insert(e);
+                }
+            });
+        }
+    });
+    if let Some(e) = error.into_inner().expect("no panics hold it") {
+        return Err(e);
+    }
+    let mut done = done.into_inner().expect("no panics hold it");
+    done.sort_by_key(|(i, _)| *i);
+    debug_assert_eq!(done.len(), jobs.len());
+    Ok(done.into_iter().map(|(_, r)| r).collect())
+}
+
+struct Ctx<'a, 'j> {
+    jobs: &'a [Job<'j>],
+    selector: &'a bid::Params,
+    env_params: &'a EnvParams,
+    batch: usize,
+    next: &'a AtomicUsize,
+    failed: &'a AtomicBool,
+    on_episode: &'a (dyn Fn(&EpisodeResult) + Sync),
+}
+
+/// An episode in flight.
+struct Slot {
+    job: usize,
+    run: EpisodeRun,
+    env: PushTEnv,
+    selector: Box<dyn Selector>,
+    strong: PolicySamples,
+    weak: PolicySamples,
+}
+
+type Window = [[f32; OBS_DIM]; OBS_WINDOW];
+
+fn worker<P: ChunkPolicy>(
+    ctx: &Ctx<'_, '_>,
+    strong: &mut P,
+    weak: &mut P,
+    out: &mut Vec<(usize, EpisodeResult)>,
+) -> Result<()> {
+    let ph = strong.chunk_len();
+    let mut slots: Vec<Slot> = Vec::with_capacity(ctx.batch);
+    let mut spare: Vec<(PushTEnv, PolicySamples, PolicySamples)> = Vec::new();
+    let mut windows: Vec<Window> = Vec::with_capacity(ctx.batch);
+    let mut group: Vec<usize> = Vec::with_capacity(ctx.batch);
+    let mut temps: Vec<f32> = Vec::new();
+    loop {
+        if ctx.failed.load(Ordering::Relaxed) {
+            return Ok(());
+        }
+        // Keep the batch full.
+        while slots.len() < ctx.batch {
+            let j = ctx.next.fetch_add(1, Ordering::Relaxed);
+            let Some(job) = ctx.jobs.get(j) else { break };
+            let (mut env, s, w) = match spare.pop() {
+                Some(x) => x,
+                None => (
+                    PushTEnv::new(ctx.env_params.clone())?,
+                    PolicySamples::default(),
+                    PolicySamples::default(),
+                ),
+            };
+            let mut selector = build_selector(job.config, ctx.selector)?;
+            let run = EpisodeRun::start(
+                &mut env,
+                selector.as_mut(),
+                job.rollout,
+                ph,
+                job.seed,
+                job.episode,
+                None,
+            )?;
+            slots.push(Slot {
+                job: j,
+                run,
+                env,
+                selector,
+                strong: s,
+                weak: w,
+            });
+        }
+        if slots.is_empty() {
+            return Ok(());
+        }
+        // Batched decisions, one round per distinct temperature (usually one).
+        temps.clear();
+        for s in slots.iter().filter(|s| s.run.needs_decision()) {
+            let t = ctx.jobs[s.job].rollout.temperature;
+            if !temps.iter().any(|x| x.to_bits() == t.to_bits()) {
+                temps.push(t);
+            }
+        }
+        for &t in &temps {
+            let deciding = |s: &Slot| {
+                s.run.needs_decision()
+                    && ctx.jobs[s.job].rollout.temperature.to_bits() == t.to_bits()
+            };
+            group.clear();
+            group.extend((0..slots.len()).filter(|&i| deciding(&slots[i])));
+            batch_draw(strong, &mut slots, &group, &mut windows, t, ctx, false)?;
+            for &i in &group {
+                let s = &mut slots[i];
+                s.weak.n = 0;
+                s.weak.chunks.clear();
+            }
+            group.retain(|&i| {
+                let job = &ctx.jobs[slots[i].job];
+                job.config.selector.needs_weak() && job.rollout.n_weak > 0
+            });
+            batch_draw(weak, &mut slots, &group, &mut windows, t, ctx, true)?;
+            for s in slots.iter_mut().filter(|s| deciding(s)) {
+                s.run
+                    .decide(s.selector.as_mut(), &s.strong, &s.weak, None)?;
+            }
+        }
+        // Every episode steps; finished ones leave.
+        let mut i = 0;
+        while i < slots.len() {
+            let s = &mut slots[i];
+            s.run.step(&mut s.env, None)?;
+            if s.run.is_done() {
+                let s = slots.swap_remove(i);
+                let r = s.run.result();
+                (ctx.on_episode)(&r);
+                out.push((s.job, r));
+                spare.push((s.env, s.strong, s.weak));
+            } else {
+                i += 1;
+            }
+        }
+    }
+}
+
+/// One batched forward of `policy` over the windows of `slots[group]`, then each slot's draws.
+fn batch_draw<P: ChunkPolicy>(
+    policy: &mut P,
+    slots: &mut [Slot],
+    group: &[usize],
+    windows: &mut Vec<Window>,
+    temperature: f32,
+    ctx: &Ctx<'_, '_>,
+    weak: bool,
+) -> Result<()> {
+    if group.is_empty() {
+        return Ok(());
+    }
+    windows.clear();
+    windows.extend(group.iter().map(|&i| *slots[i].run.window()));
+    policy.prepare_batch(windows, temperature)?;
+    for (k, &i) in group.iter().enumerate() {
+        let s = &mut slots[i];
+        let rollout = ctx.jobs[s.job].rollout;
+        let (rng_strong, rng_weak) = s.run.rngs();
+        if weak {
+            policy.draw_prepared(
+                windows,
+                k,
+                rollout.n_weak,
+                temperature,
+                rng_weak,
+                &mut s.weak,
+            )?;
+        } else {
+            policy.draw_prepared(
+                windows,
+                k,
+                rollout.n_samples,
+                temperature,
+                rng_strong,
+                &mut s.strong,
+            )?;
+        }
+    }
+    Ok(())
+}

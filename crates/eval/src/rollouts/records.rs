@@ -1,0 +1,57 @@
+//! Per-episode results and the stored record of a unit of work.
+//!
+//! A [`UnitRecord`] holds the episodes of one [`WorkUnit`]; it carries no wall-clock time so that a rerun,
+//! a sharded run and a single run write byte-identical records. Their aggregation per configuration is
+//! [`crate::protocol::summary`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::rollouts::noise_size::NoiseSize;
+use crate::rollouts::spec::WorkUnit;
+use crate::rollouts::store::Keyed;
+
+/// What happened in one episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Episode index within the evaluation (the env seed is `seed_start + episode`).
+    pub episode: usize,
+    /// The reset seed of the environment.
+    pub env_seed: u64,
+    /// Coverage exceeded 0.95 at some step (the episode ends then).
+    pub success: bool,
+    /// Environment steps taken.
+    pub steps: usize,
+    /// Largest coverage reached.
+    pub max_coverage: f64,
+    /// Coverage after the last step.
+    pub final_coverage: f64,
+    /// Decisions taken (policy queries).
+    pub decisions: usize,
+    /// Mean TVD̄ over the decisions that had one (`None` if none had).
+    pub mean_tvd: Option<f64>,
+    /// Mean σ over the decisions that had a TVD̄.
+    pub mean_sigma: Option<f64>,
+    /// Mean latent difference between consecutive decisions (`None` for a single decision).
+    pub mean_latent_diff: Option<f64>,
+    /// Size of the noise added to the executed actions, one offset per executed step (zero offsets at
+    /// η = 0). `None` in stores written before it was recorded.
+    #[serde(default)]
+    pub noise_size: Option<NoiseSize>,
+}
+
+/// The stored result of one unit of work.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UnitRecord {
+    /// The unit's key ([`WorkUnit::key`]).
+    pub key: String,
+    /// The unit.
+    pub unit: WorkUnit,
+    /// Its episodes, in order.
+    pub episodes: Vec<EpisodeResult>,
+}
+
+impl Keyed for UnitRecord {
+    fn key(&self) -> String {
+        self.key.clone()
+    }
+}

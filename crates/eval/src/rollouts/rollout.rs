@@ -1,0 +1,473 @@
+//! One evaluation episode: decisions every AH steps, a selector choosing among N samples, action noise.
+//!
+//! Protocol (paper §4, official bid_lerobot evaluation, docs/reference/bid-official.md §2, §8–9):
+//! * the environment starts from the diffusion_policy legacy reset with seed `env_seed_start + episode`
+//!   (100000 + i, the official evaluation seeds);
+//! * the observation window holds the last 5 keypoint observations, left-padded with the first;
+//! * at a decision step (every AH steps) the strong policy draws N chunks and, if the selector needs
+//!   them, the weak policy N more, at the same temperature; the selector picks a chunk given the prior
+//!   (the previous noised plan shifted by AH); [`ActionNoise`] noises the chunk into the plan, whose first
+//!   AH actions are executed and whose rest is the next prior;
+//! * success = coverage > 0.95 at any step (the episode ends there); the limit is 300 steps.
+//!
+//! **Smoothing baselines** (issue 12; selectors that declare a [`bid::Smoothing`]): the chunk is the
+//! strong policy's first sample, as for vanilla, then
+//! * `ema` — bid_lerobot's `ema_sampler` (docs/reference/bid-official.md; [`bid::Ema`], β = 0.25): the
+//!   chunk is blended with the prior (the previous decision's *noised* plan shifted by AH) per
+//!   [`bid::Ema::blend`], then noised by [`ActionNoise`]; the plan's tail is the next prior, so the
+//!   smoothing is recursive;
+//! * `temporal-ensemble` — ACT's temporal ensembling (Zhao et al. 2023; [`bid::TemporalEnsemble`],
+//!   m = 0.01, AH = 1 only: the selector refuses AH > 1 when it is built, i.e. when a run is checked):
+//!   each decision's noised plan is pushed into the ensemble and the executed action is the ensemble's
+//!   weighted mean of the last PH plans' predictions for this step.
+//!
+//! Both states live in the episode ([`EpisodeRun`]), so they start empty every episode, and both the
+//! lockstep runner and [`run_episode`] go through [`EpisodeRun::decide`]: identical records.
+//!
+//! Randomness: strong and weak sampling each have their own stream derived from (evaluation seed,
+//! episode) ([`crate::rollouts::rng`]); the noise draws are keyed by (seed, episode, draw or step index)
+//! ([`crate::rollouts::noise`]), so an episode's result does not depend on the thread that runs it, and within a
+//! seed every selector sees the same start states (`env_seed_start + episode`) and the same noise
+//! multipliers per draw index (common random numbers; what is and is not shared: [`crate::rollouts::noise`]).
+//!
+//! Noise size: every executed step records the offset the noise added to the executed action (pixels;
+//! zero at η = 0; for `temporal-ensemble` the ensemble's weighted mean of the plans' offsets), summarised
+//! per episode as [`crate::rollouts::noise_size::NoiseSize`] in [`EpisodeResult::noise_size`].
+//!
+//! Per-decision trace ([`DecisionTrace`]): TVD̄ and σ as the selector reports them, the chosen index, and
+//! the **latent difference** of paper §5.3, computed here as the ℓ2 distance between the mean latent of
+//! the N strong samples at this decision and at the previous one (VQ-BeT has one latent per chunk, the sum
+//! of its residual code vectors, so "overlapping segments" reduce to consecutive decisions).
+
+use bid::{Ema, Input, Losses, Selector, Smoothing, TemporalEnsemble};
+use pusht_sim::PushTEnv;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tvd::Chunks;
+
+use crate::error::{EvalError, Result};
+use crate::rollouts::noise::{ActionNoise, NoiseParams};
+use crate::rollouts::noise_size::NoiseSize;
+use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::records::EpisodeResult;
+use crate::rollouts::rng::{Purpose, stream};
+
+/// How episodes are run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutParams {
+    /// Action horizon AH (1 = closed loop, 3 = open loop); 1 ≤ AH ≤ PH.
+    pub ah: usize,
+    /// Strong samples (candidates) per decision, N.
+    pub n_samples: usize,
+    /// Weak samples per decision.
+    pub n_weak: usize,
+    /// Sampling temperature of both policies (official BID runs: 0.5).
+    pub temperature: f32,
+    /// Episode step limit.
+    pub max_steps: u32,
+    /// Action noise.
+    pub noise: NoiseParams,
+    /// Reset seed of episode 0.
+    pub env_seed_start: u64,
+}
+
+impl Default for RolloutParams {
+    fn default() -> Self {
+        Self {
+            ah: 1,
+            n_samples: 20,
+            n_weak: 20,
+            temperature: 0.5,
+            max_steps: 300,
+            noise: NoiseParams::official(0.0),
+            env_seed_start: 100_000,
+        }
+    }
+}
+
+impl RolloutParams {
+    /// Checks the fields against a policy's chunk length; errors name the field.
+    pub fn check(&self, chunk_len: usize) -> Result<()> {
+        let bad = |m: String| Err(EvalError::Config(m));
+        if self.ah == 0 || self.ah > chunk_len {
+            return bad(format!(
+                "ah = {} must be in 1..={chunk_len} (the chunk length)",
+                self.ah
+            ));
+        }
+        if self.n_samples == 0 {
+            return bad("n_samples must be >= 1".into());
+        }
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return bad(format!(
+                "temperature = {} must be finite and > 0",
+                self.temperature
+            ));
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps must be >= 1".into());
+        }
+        if self.env_seed_start + 1 > u64::from(u32::MAX) {
+            return bad(format!(
+                "env_seed_start = {} does not fit a u32 reset seed",
+                self.env_seed_start
+            ));
+        }
+        self.noise.check().map_err(EvalError::Config)
+    }
+}
+
+/// What happened at one decision.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DecisionTrace {
+    /// Environment step of the decision.
+    pub step: u32,
+    /// Index of the chosen candidate.
+    pub chosen: usize,
+    /// The σ used.
+    pub sigma: f64,
+    /// TVD̄, when the selector estimated one.
+    pub tvd: Option<f64>,
+    /// ℓ2 distance between this and the previous decision's mean strong latent.
+    pub latent_diff: Option<f64>,
+}
+
+/// Optional recordings of an episode (for traces, GIFs and the policy server).
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// One entry per decision.
+    pub decisions: Vec<DecisionTrace>,
+    /// Environment states `[agent_x, agent_y, block_x, block_y, angle]`, the reset state first.
+    pub states: Vec<[f64; 5]>,
+    /// Executed (noised) actions, one per step.
+    pub actions: Vec<[f64; 2]>,
+    /// The noise's offset on each executed action, one per step (pixels).
+    pub noise_offsets: Vec<[f64; 2]>,
+    /// The official noise multipliers drawn, in draw order (entry j is draw j).
+    pub noise_draws: Vec<[f64; 2]>,
+}
+
+/// The per-episode smoothing state of a selector's [`Smoothing`].
+#[derive(Clone, Debug)]
+enum Smoother {
+    None,
+    Ema(Ema),
+    /// The ensemble of the noised plans, and one of the noise offsets (for the noise size).
+    Ensemble {
+        actions: TemporalEnsemble,
+        offsets: TemporalEnsemble,
+        scratch: Vec<[f32; 2]>,
+    },
+}
+
+impl Smoother {
+    fn new(smoothing: Smoothing, ph: usize, ah: usize) -> Result<Self> {
+        Ok(match smoothing {
+            Smoothing::TemporalEnsemble(_) if ah != 1 => {
+                return Err(EvalError::Config(format!(
+                    "ah = {ah}: temporal-ensemble is defined for ah = 1 only"
+                )));
+            }
+            Smoothing::None => Smoother::None,
+            Smoothing::Ema(p) => Smoother::Ema(Ema::new(&p, ph)?),
+            Smoothing::TemporalEnsemble(p) => {
+                let e = TemporalEnsemble::new(&p, ph)?;
+                Smoother::Ensemble {
+                    actions: e.clone(),
+                    offsets: e,
+                    scratch: Vec::with_capacity(ph),
+                }
+            }
+        })
+    }
+}
+
+/// Reusable buffers of a worker: one per thread.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    strong: PolicySamples,
+    weak: PolicySamples,
+}
+
+/// One episode as a state machine, so that a lockstep runner ([`crate::rollouts::lockstep`]) can interleave many:
+/// [`EpisodeRun::start`], then until [`EpisodeRun::is_done`]: when [`EpisodeRun::needs_decision`], the
+/// caller draws the strong (and weak) samples for [`EpisodeRun::window`] from
+/// [`EpisodeRun::rngs`] and calls [`EpisodeRun::decide`]; then [`EpisodeRun::step`]. [`run_episode`] is
+/// this loop for one episode, so both paths share every line of the protocol.
+#[derive(Clone, Debug)]
+pub struct EpisodeRun {
+    ah: usize,
+    max_steps: usize,
+    episode: usize,
+    env_seed: u64,
+    rng_strong: ChaCha8Rng,
+    rng_weak: ChaCha8Rng,
+    noise: ActionNoise,
+    smoother: Smoother,
+    /// Noise offset on each action of the current plan as executed.
+    exec_offsets: Vec<[f64; 2]>,
+    /// Noise offset of every executed step so far.
+    step_offsets: Vec<[f64; 2]>,
+    window: [[f32; OBS_DIM]; OBS_WINDOW],
+    losses: Losses,
+    plan: Vec<[f32; 2]>,
+    prior: Vec<[f32; 2]>,
+    have_prior: bool,
+    mean_latent: Vec<f32>,
+    prev_latent: Vec<f32>,
+    max_cov: f64,
+    final_cov: f64,
+    success: bool,
+    steps: usize,
+    decisions: usize,
+    tvd_sum: f64,
+    sigma_sum: f64,
+    tvd_n: usize,
+    lat_sum: f64,
+    lat_n: usize,
+}
+
+impl EpisodeRun {
+    /// Resets `env` and `selector` for episode `episode` under evaluation seed `seed`. `params` must
+    /// have passed [`RolloutParams::check`] for chunk length `ph` (else: an error).
+    pub fn start(
+        env: &mut PushTEnv,
+        selector: &mut dyn Selector,
+        params: &RolloutParams,
+        ph: usize,
+        seed: u64,
+        episode: usize,
+        recording: Option<&mut Recording>,
+    ) -> Result<EpisodeRun> {
+        let env_seed = params.env_seed_start + episode as u64;
+        let smoother = Smoother::new(selector.smoothing(), ph, params.ah)?;
+        selector.reset();
+        let obs = env.reset(env_seed as u32);
+        let first = obs.keypoint_obs();
+        if let Some(r) = recording {
+            *r = Recording::default();
+            r.states.push(env.state());
+        }
+        Ok(EpisodeRun {
+            ah: params.ah,
+            max_steps: params.max_steps as usize,
+            episode,
+            env_seed,
+            rng_strong: stream(seed, episode as u64, Purpose::StrongSamples),
+            rng_weak: stream(seed, episode as u64, Purpose::WeakSamples),
+            noise: ActionNoise::new(params.noise, ph, seed, episode as u64),
+            smoother,
+            exec_offsets: vec![[0.0; 2]; ph],
+            step_offsets: Vec::with_capacity(params.max_steps.min(1000) as usize),
+            window: [first; OBS_WINDOW],
+            losses: Losses::default(),
+            plan: vec![[0.0; 2]; ph],
+            prior: Vec::with_capacity(ph),
+            have_prior: false,
+            mean_latent: Vec::new(),
+            prev_latent: Vec::new(),
+            max_cov: env.coverage(),
+            final_cov: env.coverage(),
+            success: false,
+            steps: 0,
+            decisions: 0,
+            tvd_sum: 0.0,
+            sigma_sum: 0.0,
+            tvd_n: 0,
+            lat_sum: 0.0,
+            lat_n: 0,
+        })
+    }
+
+    /// Whether the episode has ended (success or step limit).
+    pub fn is_done(&self) -> bool {
+        self.success || self.steps >= self.max_steps
+    }
+
+    /// Whether the next step starts with a decision (every AH steps).
+    pub fn needs_decision(&self) -> bool {
+        !self.is_done() && self.steps.is_multiple_of(self.ah)
+    }
+
+    /// The observation window (oldest first).
+    pub fn window(&self) -> &[[f32; OBS_DIM]; OBS_WINDOW] {
+        &self.window
+    }
+
+    /// The episode's strong-sample and weak-sample generators.
+    pub fn rngs(&mut self) -> (&mut ChaCha8Rng, &mut ChaCha8Rng) {
+        (&mut self.rng_strong, &mut self.rng_weak)
+    }
+
+    /// A decision from the samples drawn for [`window`](Self::window): selector, noise, traces.
+    /// `weak` has `n = 0` when the selector does not use the weak policy.
+    pub fn decide(
+        &mut self,
+        selector: &mut dyn Selector,
+        strong: &PolicySamples,
+        weak: &PolicySamples,
+        recording: Option<&mut Recording>,
+    ) -> Result<()> {
+        let ph = self.plan.len();
+        let cands = Chunks::new(&strong.chunks, strong.n, ph)?;
+        let weak_chunks = Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)?;
+        let prior = (self.have_prior && !self.prior.is_empty()).then_some(&self.prior[..]);
+        let d = selector.decide(&Input::new(cands, weak_chunks, prior), &mut self.losses)?;
+        let mut chosen = strong.chunk(d.chosen);
+        if let Smoother::Ema(ema) = &mut self.smoother {
+            chosen = ema.blend(chosen, prior, self.ah)?;
+        }
+        let drawn = self.noise.perturb(chosen, self.ah, &mut self.plan);
+        self.exec_offsets.copy_from_slice(self.noise.applied());
+        self.prior.clear();
+        self.prior.extend_from_slice(&self.plan[self.ah..]);
+        self.have_prior = true;
+        if let Smoother::Ensemble {
+            actions,
+            offsets,
+            scratch,
+        } = &mut self.smoother
+        {
+            // AH = 1 (checked when the selector was built): one executed action per plan.
+            self.plan[0] = actions.push(&self.plan)?;
+            scratch.clear();
+            scratch.extend(
+                self.noise
+                    .applied()
+                    .iter()
+                    .map(|o| [o[0] as f32, o[1] as f32]),
+            );
+            let o = offsets.push(scratch)?;
+            self.exec_offsets[0] = [f64::from(o[0]), f64::from(o[1])];
+        }
+
+        strong.mean_latent(&mut self.mean_latent);
+        let latent_diff = (!self.prev_latent.is_empty()).then(|| {
+            self.mean_latent
+                .iter()
+                .zip(&self.prev_latent)
+                .map(|(a, b)| f64::from(a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        });
+        std::mem::swap(&mut self.prev_latent, &mut self.mean_latent);
+        if let Some(t) = d.tvd {
+            self.tvd_sum += t;
+            self.sigma_sum += d.sigma;
+            self.tvd_n += 1;
+        }
+        if let Some(l) = latent_diff {
+            self.lat_sum += l;
+            self.lat_n += 1;
+        }
+        self.decisions += 1;
+        if let Some(r) = recording {
+            r.noise_draws.extend(drawn);
+            r.decisions.push(DecisionTrace {
+                step: self.steps as u32,
+                chosen: d.chosen,
+                sigma: d.sigma,
+                tvd: d.tvd,
+                latent_diff,
+            });
+        }
+        Ok(())
+    }
+
+    /// Executes the next planned action in `env`.
+    pub fn step(&mut self, env: &mut PushTEnv, recording: Option<&mut Recording>) -> Result<()> {
+        let k = self.steps % self.ah;
+        let a = self.plan[k];
+        let action = [f64::from(a[0]), f64::from(a[1])];
+        let r = env.step(action)?;
+        self.steps += 1;
+        let offset = self.exec_offsets[k];
+        self.step_offsets.push(offset);
+        self.window.copy_within(1.., 0);
+        self.window[OBS_WINDOW - 1] = r.obs.keypoint_obs();
+        self.max_cov = self.max_cov.max(r.coverage);
+        self.final_cov = r.coverage;
+        if let Some(rec) = recording {
+            rec.actions.push(action);
+            rec.noise_offsets.push(offset);
+            rec.states.push(env.state());
+        }
+        if r.success {
+            self.success = true;
+        }
+        Ok(())
+    }
+
+    /// The episode's result (meaningful once [`is_done`](Self::is_done)).
+    pub fn result(&self) -> EpisodeResult {
+        EpisodeResult {
+            episode: self.episode,
+            env_seed: self.env_seed,
+            success: self.success,
+            steps: self.steps,
+            max_coverage: self.max_cov,
+            final_coverage: self.final_cov,
+            decisions: self.decisions,
+            mean_tvd: (self.tvd_n > 0).then(|| self.tvd_sum / self.tvd_n as f64),
+            mean_sigma: (self.tvd_n > 0).then(|| self.sigma_sum / self.tvd_n as f64),
+            mean_latent_diff: (self.lat_n > 0).then(|| self.lat_sum / self.lat_n as f64),
+            noise_size: NoiseSize::from_offsets(self.step_offsets.iter().copied()),
+        }
+    }
+}
+
+/// Runs episode `episode` under evaluation seed `seed`. `weak` may be `None` for selectors that do not
+/// use it (vanilla, coherence). Returns the episode's result; fills `recording` if given.
+pub fn run_episode<P: ChunkPolicy>(
+    env: &mut PushTEnv,
+    strong: &mut P,
+    mut weak: Option<&mut P>,
+    selector: &mut dyn Selector,
+    params: &RolloutParams,
+    seed: u64,
+    episode: usize,
+    scratch: &mut Scratch,
+    mut recording: Option<&mut Recording>,
+) -> Result<EpisodeResult> {
+    let ph = strong.chunk_len();
+    params.check(ph)?;
+    let mut run = EpisodeRun::start(
+        env,
+        selector,
+        params,
+        ph,
+        seed,
+        episode,
+        recording.as_deref_mut(),
+    )?;
+    let s = scratch;
+    while !run.is_done() {
+        if run.needs_decision() {
+            let window = *run.window();
+            let (rng_strong, rng_weak) = run.rngs();
+            strong.sample(
+                &window,
+                params.n_samples,
+                params.temperature,
+                rng_strong,
+                &mut s.strong,
+            )?;
+            let use_weak = weak.is_some() && params.n_weak > 0;
+            if let Some(w) = weak.as_deref_mut().filter(|_| use_weak) {
+                w.sample(
+                    &window,
+                    params.n_weak,
+                    params.temperature,
+                    rng_weak,
+                    &mut s.weak,
+                )?;
+            } else {
+                s.weak.n = 0;
+                s.weak.chunks.clear();
+            }
+            run.decide(selector, &s.strong, &s.weak, recording.as_deref_mut())?;
+        }
+        run.step(env, recording.as_deref_mut())?;
+    }
+    Ok(run.result())
+}

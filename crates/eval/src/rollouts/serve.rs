@@ -1,0 +1,561 @@
+//! A policy server's sessions: JSON requests in, sampled or selected chunks out, selector state kept.
+//!
+//! Drives a chunked policy from another process (e.g. inside gym-pusht itself). Each request names a
+//! session (default `"default"`); a session owns its selector, its random streams (derived from the
+//! server seed and the session name) and the chunk it chose last. Request (one JSON object per line):
+//!
+//! ```json
+//! {"session": "env0", "obs": [[20 floats] x 5], "reset": false, "mode": "select", "prior": null}
+//! ```
+//!
+//! * `obs`: the observation window, oldest first: 9 block keypoints (x, y) then the agent (x, y), pixels;
+//! * `reset`: start a new episode in this session (forget the selector history and the prior);
+//! * `mode`: `"select"` (default) returns the chosen chunk; `"samples"` returns the N strong chunks;
+//! * `prior`: the previous chunk's remaining `PH − AH` actions, if the caller tracks them (e.g. noised);
+//!   by default the session uses its own last chosen chunk shifted by AH.
+//!
+//! Responses: `{"chunk": [[x, y] x PH], "chosen": i, "sigma": f, "tvd": f | null}` or
+//! `{"chunks": [[[x, y] x PH] x N]}`; a bad request gets `{"error": "..."}` and the server goes on.
+//!
+//! **Batch form**, for a caller with vector environments: `{"batch": [request, request, ...]}` (each a
+//! request as above, for distinct sessions) gets `{"batch": [response, ...]}` in the same order. The
+//! whole batch goes through one batched strong forward and one batched weak forward (the policy's
+//! [`ChunkPolicy::prepare_batch`]), and every session's answer is bit-identical to what the same request
+//! alone would get: each session keeps its own random streams, and a window's forward does not depend on
+//! the other windows. A batch with any bad request is refused as a whole (`{"error": "batch[i]: ..."}`)
+//! before any session changes.
+
+use std::collections::BTreeMap;
+
+use bid::{Input, Losses, Selector};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tvd::Chunks;
+
+use crate::error::{EvalError, Result};
+use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::rng::{Purpose, stream};
+use crate::rollouts::spec::RunConfig;
+use crate::rollouts::sweep::build_selector;
+
+/// One request line.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Request {
+    /// Session name.
+    #[serde(default = "default_session")]
+    pub session: String,
+    /// Observation window, oldest first.
+    pub obs: Vec<Vec<f32>>,
+    /// Start a new episode.
+    #[serde(default)]
+    pub reset: bool,
+    /// `select` or `samples`.
+    #[serde(default = "default_mode")]
+    pub mode: String,
+    /// The prior to use instead of the session's own.
+    #[serde(default)]
+    pub prior: Option<Vec<[f32; 2]>>,
+}
+
+fn default_session() -> String {
+    "default".into()
+}
+
+fn default_mode() -> String {
+    "select".into()
+}
+
+/// One response line.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum Response {
+    /// The selected chunk.
+    Selected {
+        /// PH actions, pixels.
+        chunk: Vec<[f32; 2]>,
+        /// Index among the N samples.
+        chosen: usize,
+        /// σ used.
+        sigma: f64,
+        /// TVD̄, if estimated.
+        tvd: Option<f64>,
+    },
+    /// The raw samples.
+    Samples {
+        /// N chunks of PH actions.
+        chunks: Vec<Vec<[f32; 2]>>,
+    },
+    /// The responses of a batch request, in request order.
+    Batch {
+        /// One response per request.
+        batch: Vec<Response>,
+    },
+    /// A bad request.
+    Error {
+        /// What was wrong.
+        error: String,
+    },
+}
+
+struct Session {
+    selector: Box<dyn Selector>,
+    rng_strong: ChaCha8Rng,
+    rng_weak: ChaCha8Rng,
+    prior: Option<Vec<[f32; 2]>>,
+    s: PolicySamples,
+    w: PolicySamples,
+    losses: Losses,
+}
+
+/// Settings of a server.
+#[derive(Clone, Debug)]
+pub struct ServeParams {
+    /// Configuration (AH, selector; the noise level is ignored).
+    pub config: RunConfig,
+    /// Selector base parameters.
+    pub selector: bid::Params,
+    /// Strong (and weak) samples per decision.
+    pub n_samples: usize,
+    /// Sampling temperature.
+    pub temperature: f32,
+    /// Seed of the sessions' random streams.
+    pub seed: u64,
+}
+
+/// The server's state: a policy pair and its sessions.
+pub struct Server<P: ChunkPolicy> {
+    params: ServeParams,
+    strong: P,
+    weak: P,
+    sessions: BTreeMap<String, Session>,
+    /// Windows of the request being served (reused).
+    windows: Vec<Window>,
+}
+
+type Window = [[f32; OBS_DIM]; OBS_WINDOW];
+
+/// A request that passed validation.
+struct Checked {
+    session: String,
+    window: Window,
+    reset: bool,
+    select: bool,
+    prior: Option<Vec<[f32; 2]>>,
+}
+
+impl<P: ChunkPolicy> Server<P> {
+    /// A server for the given policies; checks the settings once.
+    pub fn new(params: ServeParams, strong: P, weak: P) -> Result<Self> {
+        let selector = build_selector(&params.config, &params.selector)?;
+        if selector.smoothing() != bid::Smoothing::None {
+            // The blend / ensemble acts on the executed actions across decisions, which the caller owns.
+            return Err(EvalError::Config(format!(
+                "selector {}: smooths the executed actions inside a rollout; the server returns chunks \
+                 only (use random and smooth on the caller's side)",
+                params.config.selector.label()
+            )));
+        }
+        if params.n_samples == 0 || !(params.temperature.is_finite() && params.temperature > 0.0) {
+            return Err(EvalError::Config(
+                "n_samples must be >= 1 and temperature finite and > 0".into(),
+            ));
+        }
+        if params.config.ah == 0 || params.config.ah > strong.chunk_len() {
+            return Err(EvalError::Config(format!(
+                "ah = {} outside 1..={}",
+                params.config.ah,
+                strong.chunk_len()
+            )));
+        }
+        Ok(Self {
+            params,
+            strong,
+            weak,
+            sessions: BTreeMap::new(),
+            windows: Vec::new(),
+        })
+    }
+
+    /// Handles one request line (single or batch form); never panics on bad input.
+    pub fn handle_line(&mut self, line: &str) -> Response {
+        let value: serde_json::Value = match serde_json::from_str(line) {
+            Ok(v) => v,
+            Err(e) => {
+                return Response::Error {
+                    error: format!("bad request JSON: {e}"),
+                };
+            }
+        };
+        let result = match value.get("batch") {
+            Some(_) if value.as_object().is_some_and(|o| o.len() > 1) => Err(EvalError::Config(
+                "a batch line holds only \"batch\": put session, obs, ... inside each request"
+                    .into(),
+            )),
+            Some(items) => parse_batch(items).and_then(|reqs| self.handle_batch(reqs)),
+            None => serde_json::from_value::<Request>(value)
+                .map_err(|e| EvalError::Config(format!("bad request: {e}")))
+                .and_then(|req| self.handle(req)),
+        };
+        result.unwrap_or_else(|e| Response::Error {
+            error: e.to_string(),
+        })
+    }
+
+    /// Handles one parsed request.
+    pub fn handle(&mut self, req: Request) -> Result<Response> {
+        let checked = self.check(req)?;
+        Ok(self
+            .serve(vec![checked])?
+            .pop()
+            .expect("one response per request"))
+    }
+
+    /// Handles the requests of a batch (distinct sessions) with one batched forward per policy;
+    /// answers as if each came alone, in order. Refuses the whole batch if one request is bad.
+    pub fn handle_batch(&mut self, reqs: Vec<Request>) -> Result<Response> {
+        let mut checked = Vec::with_capacity(reqs.len());
+        for (i, req) in reqs.into_iter().enumerate() {
+            if checked.iter().any(|c: &Checked| c.session == req.session) {
+                return Err(EvalError::Config(format!(
+                    "batch[{i}]: session {:?} appears twice in one batch",
+                    req.session
+                )));
+            }
+            checked.push(
+                self.check(req)
+                    .map_err(|e| EvalError::Config(format!("batch[{i}]: {e}")))?,
+            );
+        }
+        Ok(Response::Batch {
+            batch: self.serve(checked)?,
+        })
+    }
+
+    /// Validates a request (nothing changes on error).
+    fn check(&self, req: Request) -> Result<Checked> {
+        if req.obs.len() != OBS_WINDOW || req.obs.iter().any(|o| o.len() != OBS_DIM) {
+            return Err(EvalError::Config(format!(
+                "obs must be {OBS_WINDOW} observations of {OBS_DIM} numbers, got {} rows",
+                req.obs.len()
+            )));
+        }
+        if req.obs.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(EvalError::Config("obs contains a non-finite number".into()));
+        }
+        let select = match req.mode.as_str() {
+            "select" => true,
+            "samples" => false,
+            other => {
+                return Err(EvalError::Config(format!(
+                    "mode {other:?} is not select or samples"
+                )));
+            }
+        };
+        let ch = self.strong.chunk_len() - self.params.config.ah;
+        if let Some(prior) = &req.prior
+            && (prior.len() != ch || prior.iter().flatten().any(|v| !v.is_finite()))
+        {
+            return Err(EvalError::Config(format!(
+                "prior must be {ch} finite actions (PH - AH)"
+            )));
+        }
+        let mut window = [[0f32; OBS_DIM]; OBS_WINDOW];
+        for (w, o) in window.iter_mut().zip(&req.obs) {
+            w.copy_from_slice(o);
+        }
+        Ok(Checked {
+            session: req.session,
+            window,
+            reset: req.reset,
+            select,
+            prior: req.prior,
+        })
+    }
+
+    /// Serves validated requests of distinct sessions: one batched strong forward, one batched weak
+    /// forward for those that select with a selector that needs it, then each session's selector.
+    fn serve(&mut self, reqs: Vec<Checked>) -> Result<Vec<Response>> {
+        let p = &self.params;
+        for r in &reqs {
+            if !self.sessions.contains_key(&r.session) {
+                let session = new_session(p, &r.session)?;
+                self.sessions.insert(r.session.clone(), session);
+            }
+        }
+        for r in reqs.iter().filter(|r| r.reset) {
+            let s = self.sessions.get_mut(&r.session).expect("inserted above");
+            s.selector.reset();
+            s.prior = None;
+        }
+        let all: Vec<&Checked> = reqs.iter().collect();
+        let (n, temp) = (p.n_samples, p.temperature);
+        let (sessions, windows) = (&mut self.sessions, &mut self.windows);
+        draw_batch(&mut self.strong, windows, &all, sessions, n, temp, |s| {
+            (&mut s.rng_strong, &mut s.s)
+        })?;
+        let needs_weak = p.config.selector.needs_weak();
+        let weak_reqs: Vec<&Checked> = reqs.iter().filter(|r| r.select && needs_weak).collect();
+        draw_batch(
+            &mut self.weak,
+            windows,
+            &weak_reqs,
+            sessions,
+            n,
+            temp,
+            |s| (&mut s.rng_weak, &mut s.w),
+        )?;
+        let ph = self.strong.chunk_len();
+        let mut out = Vec::with_capacity(reqs.len());
+        for r in &reqs {
+            let s = self.sessions.get_mut(&r.session).expect("inserted above");
+            if !r.select {
+                out.push(Response::Samples {
+                    chunks: (0..s.s.n).map(|i| s.s.chunk(i).to_vec()).collect(),
+                });
+                continue;
+            }
+            if !needs_weak {
+                s.w.n = 0;
+                s.w.chunks.clear();
+            }
+            let cands = Chunks::new(&s.s.chunks, s.s.n, ph)?;
+            let weak = Chunks::new(&s.w.chunks, s.w.n, ph)?;
+            let prior = r
+                .prior
+                .as_deref()
+                .or(s.prior.as_deref())
+                .filter(|p| !p.is_empty());
+            let d = s
+                .selector
+                .decide(&Input::new(cands, weak, prior), &mut s.losses)?;
+            let chunk = s.s.chunk(d.chosen).to_vec();
+            s.prior = Some(chunk[p.config.ah..].to_vec());
+            out.push(Response::Selected {
+                chunk,
+                chosen: d.chosen,
+                sigma: d.sigma,
+                tvd: d.tvd,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// One batched forward of `policy` over the windows of `reqs`, then each request's draws from the
+/// stream and into the samples that `slot` picks in its session (nothing for no requests).
+fn draw_batch<P: ChunkPolicy>(
+    policy: &mut P,
+    windows: &mut Vec<Window>,
+    reqs: &[&Checked],
+    sessions: &mut BTreeMap<String, Session>,
+    n: usize,
+    temperature: f32,
+    slot: fn(&mut Session) -> (&mut ChaCha8Rng, &mut PolicySamples),
+) -> Result<()> {
+    if reqs.is_empty() {
+        return Ok(());
+    }
+    windows.clear();
+    windows.extend(reqs.iter().map(|r| r.window));
+    policy.prepare_batch(windows, temperature)?;
+    for (b, r) in reqs.iter().enumerate() {
+        let session = sessions
+            .get_mut(&r.session)
+            .expect("sessions exist before drawing");
+        let (rng, out) = slot(session);
+        policy.draw_prepared(windows, b, n, temperature, rng, out)?;
+    }
+    Ok(())
+}
+
+/// A fresh session: its selector and its random streams, keyed by the server seed and the name.
+fn new_session(p: &ServeParams, name: &str) -> Result<Session> {
+    let episode = name
+        .bytes()
+        .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(u64::from(b)));
+    Ok(Session {
+        selector: build_selector(&p.config, &p.selector)?,
+        rng_strong: stream(p.seed, episode, Purpose::StrongSamples),
+        rng_weak: stream(p.seed, episode, Purpose::WeakSamples),
+        prior: None,
+        s: PolicySamples::default(),
+        w: PolicySamples::default(),
+        losses: Losses::new(),
+    })
+}
+
+/// The requests of a batch line's `"batch"` array.
+fn parse_batch(items: &serde_json::Value) -> Result<Vec<Request>> {
+    let items = items
+        .as_array()
+        .ok_or_else(|| EvalError::Config("\"batch\" must be an array of requests".into()))?;
+    if items.is_empty() {
+        return Err(EvalError::Config("\"batch\" is empty".into()));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            Request::deserialize(v)
+                .map_err(|e| EvalError::Config(format!("batch[{i}]: bad request: {e}")))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rollouts::policy::ScriptedPolicy;
+    use crate::rollouts::spec::SelectorSpec;
+
+    /// Closed-loop settings for `selector` with `n` samples at `temperature`, sessions seeded by `seed`.
+    fn params(selector: SelectorSpec, n: usize, temperature: f32, seed: u64) -> ServeParams {
+        ServeParams {
+            config: RunConfig {
+                ah: 1,
+                noise: 0.0,
+                selector,
+            },
+            selector: bid::Params::default(),
+            n_samples: n,
+            temperature,
+            seed,
+        }
+    }
+
+    const TV_BID: SelectorSpec = SelectorSpec::TvBid { s: 1.0, bins: 12 };
+
+    fn server() -> Server<ScriptedPolicy> {
+        let params = params(TV_BID, 6, 1.0, 0);
+        Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default()).unwrap()
+    }
+
+    fn obs_line(session: &str, reset: bool) -> String {
+        let o: Vec<f32> = (0..20).map(|i| 200.0 + i as f32).collect();
+        serde_json::json!({"session": session, "obs": vec![o; 5], "reset": reset}).to_string()
+    }
+
+    #[test]
+    fn sessions_keep_their_own_state_and_are_deterministic() {
+        let mut a = server();
+        let first = serde_json::to_string(&a.handle_line(&obs_line("x", true))).unwrap();
+        let second = serde_json::to_string(&a.handle_line(&obs_line("x", false))).unwrap();
+        assert!(first.contains("\"tvd\":null"), "{first}");
+        assert!(
+            !second.contains("\"tvd\":null"),
+            "second decision has a TVD: {second}"
+        );
+        // Another session starts fresh; a second server replays the same answers.
+        let other = serde_json::to_string(&a.handle_line(&obs_line("y", false))).unwrap();
+        assert!(other.contains("\"tvd\":null"));
+        let mut b = server();
+        assert_eq!(
+            serde_json::to_string(&b.handle_line(&obs_line("x", true))).unwrap(),
+            first
+        );
+    }
+
+    #[test]
+    fn bad_requests_get_an_error_line() {
+        let mut a = server();
+        for bad in [
+            "not json",
+            "{\"obs\": [[1.0]]}",
+            "{\"obs\": [], \"mode\": \"x\"}",
+            "{\"obz\": []}",
+        ] {
+            let r = serde_json::to_string(&a.handle_line(bad)).unwrap();
+            assert!(r.starts_with("{\"error\""), "{bad} -> {r}");
+        }
+    }
+
+    fn vqbet_server() -> Server<crate::rollouts::policy::VqBetPolicy> {
+        let cfg = vqbet::Params::tiny().check().unwrap();
+        let policy = |seed| {
+            crate::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, seed))
+                .unwrap()
+        };
+        let params = params(TV_BID, 8, 0.7, 3);
+        Server::new(params, policy(1), policy(2)).unwrap()
+    }
+
+    /// A request of session `name` at step `t` (observations differ per session and step).
+    fn request(name: &str, t: usize, mode: &str) -> serde_json::Value {
+        let k = name.len() as f32;
+        let obs: Vec<Vec<f32>> = (0..5)
+            .map(|o| {
+                (0..20)
+                    .map(|i| 100.0 + 13.0 * k + 7.0 * (t + o) as f32 + 11.0 * i as f32)
+                    .collect()
+            })
+            .collect();
+        serde_json::json!({"session": name, "obs": obs, "reset": t == 0, "mode": mode})
+    }
+
+    fn answer<P: ChunkPolicy>(s: &mut Server<P>, v: &serde_json::Value) -> String {
+        serde_json::to_string(&s.handle_line(&v.to_string())).unwrap()
+    }
+
+    #[test]
+    fn a_batch_answers_each_session_as_if_it_came_alone() {
+        let names = ["a", "bb", "ccc"];
+        let modes = ["select", "samples", "select"];
+        let mut batched = vqbet_server();
+        let mut alone = vqbet_server();
+        for t in 0..4 {
+            let reqs: Vec<_> = names
+                .iter()
+                .zip(modes)
+                .map(|(n, m)| request(n, t, m))
+                .collect();
+            let got: serde_json::Value =
+                serde_json::from_str(&answer(&mut batched, &serde_json::json!({"batch": reqs})))
+                    .unwrap();
+            let got = got["batch"].as_array().expect("a batch response").clone();
+            assert_eq!(got.len(), names.len());
+            // Answer the same requests one by one, in reverse order: sessions are independent.
+            for (i, r) in reqs.iter().enumerate().rev() {
+                let want = answer(&mut alone, r);
+                assert!(!want.contains("error"), "{want}");
+                assert_eq!(got[i].to_string(), want, "step {t}, session {}", names[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_batch_is_refused_whole_and_changes_nothing() {
+        let mut s = vqbet_server();
+        let mut fresh = vqbet_server();
+        let good = request("a", 0, "select");
+        let mut bad = request("b", 0, "select");
+        bad["obs"] = serde_json::json!([[1.0]]);
+        for (line, says) in [
+            (serde_json::json!({"batch": [good, bad]}), "batch[1]"),
+            (serde_json::json!({"batch": [good, good]}), "appears twice"),
+            (serde_json::json!({"batch": []}), "empty"),
+            (serde_json::json!({"batch": 3}), "array"),
+            (serde_json::json!({"batch": [good], "session": "a"}), "only"),
+            (serde_json::json!({"batch": [{"obz": 1}]}), "batch[0]"),
+        ] {
+            let r = answer(&mut s, &line);
+            assert!(
+                r.starts_with("{\"error\"") && r.contains(says),
+                "{line} -> {r}"
+            );
+        }
+        // Session "a" was never touched: its first answer equals a fresh server's.
+        assert_eq!(answer(&mut s, &good), answer(&mut fresh, &good));
+    }
+
+    #[test]
+    fn smoothing_selectors_are_refused_with_the_reason() {
+        for spec in [SelectorSpec::Ema, SelectorSpec::TemporalEnsemble] {
+            let params = params(spec, 4, 1.0, 0);
+            let err = Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default())
+                .err()
+                .expect("refused");
+            assert!(err.to_string().contains("smooths"), "{err}");
+        }
+    }
+}
