@@ -13,7 +13,7 @@ use eval::rollouts::store::Store;
 fn demos_train_sweep_report() {
     let dir = std::env::temp_dir().join(format!("tvbid-e2e-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let cfg = ReproduceConfig::preset("smoke").unwrap();
+    let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
     let run = reproduce(&cfg, &dir, &Default::default(), &mut vqbet::train::Silent).unwrap();
     let Outcome::Reported { report, files } = run.outcome else {
         panic!("no report: {:?}", run.outcome);

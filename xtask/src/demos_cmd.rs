@@ -5,8 +5,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use eval::reproduce::demos::{make_demos, write_dataset};
-use pusht_sim::expert::{DemoSummary, ExpertParams};
+use eval::reproduce::demos::{make_demos, seed_range, write_dataset};
+use pusht_sim::expert::{DemoSummary, ExpertOverrides, ExpertParams, ValidExpertParams};
 
 use crate::{io, progress};
 
@@ -72,8 +72,9 @@ struct Report<'a> {
     seconds: f64,
 }
 
-fn expert_params(a: &DemosArgs) -> Result<ExpertParams> {
-    let mut p = match &a.params {
+/// The expert parameters: `--params` (inline JSON or a file), then the single-field flags.
+fn expert_params(a: &DemosArgs) -> Result<ValidExpertParams> {
+    let base = match &a.params {
         None => ExpertParams::default(),
         Some(s) => {
             let text = if s.trim_start().starts_with('{') {
@@ -84,19 +85,16 @@ fn expert_params(a: &DemosArgs) -> Result<ExpertParams> {
             serde_json::from_str(&text).context("parsing --params as expert parameters (JSON)")?
         }
     };
-    if let Some(v) = a.plan_seed {
-        p.seed = v;
-    }
-    if let Some(v) = a.max_step {
-        p.max_step = v;
-    }
-    if let Some(v) = a.max_lead {
-        p.max_lead = v;
-    }
-    if let Some(v) = a.exec_noise {
-        p.exec_noise = v;
-    }
-    Ok(p)
+    let overrides = ExpertOverrides {
+        seed: a.plan_seed,
+        max_step: a.max_step,
+        max_lead: a.max_lead,
+        exec_noise: a.exec_noise,
+    };
+    overrides
+        .apply(base)
+        .check()
+        .context("invalid expert parameters")
 }
 
 /// Runs `demos`.
@@ -104,21 +102,10 @@ pub fn run(a: DemosArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let Some(end) = a.seed_start.checked_add(a.episodes) else {
-        bail!(
-            "--seed-start {} + --episodes {} exceeds the largest seed {}",
-            a.seed_start,
-            a.episodes,
-            u32::MAX
-        );
-    };
+    let seeds = seed_range(u64::from(a.seed_start), u64::from(a.episodes))
+        .context("--seed-start + --episodes")?;
     let params = expert_params(&a)?;
-    params
-        .clone()
-        .check()
-        .context("invalid expert parameters")?;
-    let exists = a.out.exists();
-    if exists && !a.force {
+    if a.out.exists() && !a.force {
         bail!(
             "{} already exists; pass --force to replace it",
             a.out.display()
@@ -128,7 +115,7 @@ pub fn run(a: DemosArgs) -> Result<()> {
     let pb = progress::bar(u64::from(a.episodes), "demos");
     let failed = AtomicUsize::new(0);
     let t0 = Instant::now();
-    let run = make_demos(&params, a.seed_start..end, a.threads, a.keep_failed, &|d| {
+    let run = make_demos(&params, seeds, a.threads, a.keep_failed, &|d| {
         if !d.success {
             let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
             pb.set_message(format!("{n} failed"));
@@ -137,17 +124,11 @@ pub fn run(a: DemosArgs) -> Result<()> {
     })?;
     let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
-
-    let demos = &run.demos;
-    let summary = DemoSummary::of(demos);
-    let failed_seeds: Vec<u64> = demos
-        .iter()
-        .filter(|d| !d.success)
-        .map(|d| d.seed)
-        .collect();
     let ds = &run.dataset;
     write_dataset(ds, &a.out)?;
 
+    let summary = run.summary();
+    let failed_seeds = run.failed_seeds();
     let threads = if a.threads == 0 {
         rayon::current_num_threads()
     } else {

@@ -4,10 +4,13 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use eval::rollouts::lockstep::Lockstep;
 use eval::rollouts::noise::NoiseParams;
-use eval::rollouts::policy::VqBetPolicy;
-use eval::rollouts::rollout::RolloutParams;
+use eval::rollouts::policy::{ChunkPolicy, PolicyPair, VqBetPolicy};
+use eval::rollouts::records::{EpisodeResult, EpisodesSummary};
+use eval::rollouts::rollout::{RolloutParams, ValidRun};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
+use eval::rollouts::sweep::{EpisodeOptions, run_episodes};
 use pusht_sim::EnvParams;
 
 use crate::io::print_json;
@@ -101,7 +104,6 @@ pub fn run(a: EvalArgs) -> Result<()> {
         NoiseParams::official(a.noise)
     };
     let rollout = RolloutParams {
-        ah: a.ah,
         n_samples: a.sampling.samples,
         n_weak: a.sampling.samples,
         temperature: a.sampling.temperature,
@@ -110,49 +112,45 @@ pub fn run(a: EvalArgs) -> Result<()> {
         ..RolloutParams::default()
     };
     let (strong, weak) = load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
+    let run = ValidRun::new(
+        config,
+        &rollout,
+        &bid::Params::default(),
+        strong.chunk_len(),
+    )?;
+    let lockstep = Lockstep::new(a.batch).context("--batch")?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("building the thread pool")?;
     let pb = bar(a.episodes as u64, "eval");
-    let wins = AtomicU64::new(0);
-    let done = AtomicU64::new(0);
+    let (wins, done) = (AtomicU64::new(0), AtomicU64::new(0));
     let start = std::time::Instant::now();
+    let on_episode = |r: &EpisodeResult| {
+        let w = wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        pb.set_message(format!("success {:.1} %", 100.0 * w as f64 / d as f64));
+        pb.inc(1);
+    };
     let results = pool.install(|| {
-        eval::rollouts::sweep::run_episodes_with(
-            &config,
-            &rollout,
-            &bid::Params::default(),
+        run_episodes(
+            &run,
             a.seed,
             0..a.episodes,
-            &strong,
-            &weak,
+            PolicyPair {
+                strong: &strong,
+                weak: &weak,
+            },
             &EnvParams::default(),
-            eval::rollouts::lockstep::Lockstep { batch: a.batch },
-            &|r| {
-                let w =
-                    wins.fetch_add(u64::from(r.success), Ordering::Relaxed) + u64::from(r.success);
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                pb.set_message(format!("success {:.1} %", 100.0 * w as f64 / d as f64));
-                pb.inc(1);
+            &EpisodeOptions {
+                lockstep,
+                on_episode: &on_episode,
             },
         )
     })?;
     pb.finish_and_clear();
-    let n = results.len() as f64;
-    let successes = results.iter().filter(|r| r.success).count();
-    let mean = |f: &dyn Fn(&eval::rollouts::records::EpisodeResult) -> f64| {
-        results.iter().map(f).sum::<f64>() / n
-    };
-    let tvds: Vec<f64> = results.iter().filter_map(|r| r.mean_tvd).collect();
-    print_json(&serde_json::json!({
-        "success_rate": successes as f64 / n,
-        "mean_max_coverage": mean(&|r| r.max_coverage),
-        "mean_final_coverage": mean(&|r| r.final_coverage),
-        "mean_steps": mean(&|r| r.steps as f64),
-        "episodes": results.len(),
-        "successes": successes,
-        "mean_tvd": (!tvds.is_empty()).then(|| tvds.iter().sum::<f64>() / tvds.len() as f64),
+    let mut out = serde_json::to_value(EpisodesSummary::of(&results))?;
+    let extra = serde_json::json!({
         "selector": selector.label(),
         "ah": a.ah,
         "noise": a.noise,
@@ -161,5 +159,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         "seed_start": a.seed_start,
         "seed": a.seed,
         "wall_s": start.elapsed().as_secs_f64(),
-    }))
+    });
+    if let (Some(o), serde_json::Value::Object(e)) = (out.as_object_mut(), extra) {
+        o.extend(e);
+    }
+    print_json(&out)
 }

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
 use eval::reproduce::pipeline::{Force, Observer, Options, Outcome};
 use eval::rollouts::records::UnitRecord;
 use eval::rollouts::spec::Shard;
@@ -18,7 +18,7 @@ use crate::progress::{bar, say};
 
 /// Stages `--force` can redo.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Stage {
+pub enum ForceStage {
     /// Regenerate the demonstrations (and everything after).
     Demos,
     /// Retrain (and rerun both sweeps).
@@ -44,18 +44,19 @@ claims. Each artifact is cached by a hash of the configuration it depends on; th
 `smoke` the tests' tiny one. Ctrl-C stops at the next safe point; nothing finished is lost."
 )]
 pub struct ReproduceArgs {
-    /// Built-in preset: quick, smoke (the tests' tiny one) or paper.
-    #[arg(long, default_value = "quick")]
+    /// Built-in preset: quick, paper or smoke (the tests' tiny one); each is also a file in configs/.
+    #[arg(long, default_value = "quick", conflicts_with = "config")]
     preset: String,
-    /// A configuration file instead of a preset (see --print-config for the format).
+    /// A configuration file instead of a preset: copy one of configs/*.toml (or the output of
+    /// --print-config) and edit it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Print the configuration as TOML and exit.
+    /// Print the configuration as a commented TOML file (what configs/<preset>.toml holds) and exit.
     #[arg(long)]
     print_config: bool,
     /// Redo a stage even if its artifact exists (repeatable).
     #[arg(long, value_enum)]
-    force: Vec<Stage>,
+    force: Vec<ForceStage>,
     /// Run only slice i/n of what can run before the selection (the tuning units and the test rows that
     /// do not depend on tuning) into <stage>-shard<i>of<n>.jsonl; merge each stage's shard stores with
     /// `cargo xtask merge`, then rerun without --shard (it runs the tuned rows and writes the report).
@@ -102,15 +103,16 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     Ok(())
 }
 
-fn load(a: &ReproduceArgs) -> Result<ReproduceConfig> {
+fn load(a: &ReproduceArgs) -> Result<ValidReproduceConfig> {
     match &a.config {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("reading --config {}", p.display()))?;
             ReproduceConfig::from_toml_str(&text)
+                .and_then(|c| c.check())
                 .with_context(|| format!("--config {}", p.display()))
         }
-        None => Ok(ReproduceConfig::preset(&a.preset)?),
+        None => Ok(ReproduceConfig::preset(&a.preset)?.check()?),
     }
 }
 
@@ -160,9 +162,8 @@ impl Observer for Bars {
 /// Runs `reproduce-table1`.
 pub fn run(a: ReproduceArgs) -> Result<()> {
     let cfg = load(&a)?;
-    cfg.check()?;
     if a.print_config {
-        print!("{}", cfg.to_toml());
+        print!("{}", cfg.to_documented_toml());
         return Ok(());
     }
     if a.slurm.slurm {
@@ -179,13 +180,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         .num_threads(a.threads)
         .build_global()
         .context("building the thread pool")?;
-    let has = |s: Stage| a.force.contains(&s);
+    let has = |s: ForceStage| a.force.contains(&s);
     let opts = Options {
         force: Force {
-            demos: has(Stage::Demos),
-            train: has(Stage::Train),
-            tuning: has(Stage::Tuning) || has(Stage::Sweep),
-            test: has(Stage::Test) || has(Stage::Sweep),
+            demos: has(ForceStage::Demos),
+            train: has(ForceStage::Train),
+            tuning: has(ForceStage::Tuning) || has(ForceStage::Sweep),
+            test: has(ForceStage::Test) || has(ForceStage::Sweep),
         },
         shard,
         prepare_only: a.prepare_only,

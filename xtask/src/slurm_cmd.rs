@@ -6,8 +6,10 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use eval::reproduce::config::ReproduceConfig;
-use eval::reproduce::slurm::{self, Job, JobFolder, JobRecord, SlurmParams, System};
+use eval::reproduce::config::ValidReproduceConfig;
+use eval::reproduce::slurm::queue::System;
+use eval::reproduce::slurm::submission::{SubmissionOutcome, SubmissionRequest, run_submission};
+use eval::reproduce::slurm::{self, SlurmParams};
 
 /// The `--slurm` flags of `reproduce-table1`.
 #[derive(clap::Args)]
@@ -50,7 +52,7 @@ pub struct SlurmArgs {
 }
 
 /// Runs `reproduce-table1 --slurm`.
-pub fn run(a: &SlurmArgs, cfg: &ReproduceConfig, root: &Path) -> Result<()> {
+pub fn run(a: &SlurmArgs, cfg: &ValidReproduceConfig, root: &Path) -> Result<()> {
     let Some(shards) = a.shards else {
         bail!("--slurm needs --shards N (the number of array tasks)");
     };
@@ -58,143 +60,37 @@ pub fn run(a: &SlurmArgs, cfg: &ReproduceConfig, root: &Path) -> Result<()> {
         .tasks
         .as_deref()
         .map(slurm::parse_index_list)
-        .transpose()
-        .context("--tasks")?;
-    // Shards split the tuning units (and the test rows that do not depend on tuning).
-    let units = cfg.tuning_units().len();
-    let p = SlurmParams {
-        shards,
-        tasks,
-        partition: a.partition.clone(),
-        time: a.time.clone(),
-        cpus_per_task: a.cpus_per_task,
-    }
-    .check(units)?;
-    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
-    let root = root
-        .canonicalize()
-        .with_context(|| format!("--root {}", root.display()))?;
+        .transpose()?;
     let bin = match &a.bin {
-        Some(b) => b
-            .canonicalize()
-            .with_context(|| format!("--bin {}", b.display()))?,
+        Some(b) => b.clone(),
         None => std::env::current_exe().context("locating this binary")?,
     };
-    let paths = cfg.paths(&root);
-    let f = JobFolder::new(&paths, &root, shards, &cfg.preset);
-    if let Some(t) = &p.tasks {
-        slurm::check_resubmission(&f, &paths, t)?;
-    }
-    let with_prepare = p.tasks.is_none() && slurm::needs_prepare(&paths);
-    // A resubmission keeps the first submission's binary unless --bin names another.
-    let keep_bin = p.tasks.is_some() && a.bin.is_none();
-    slurm::write_job_folder(&f, &p, cfg, &bin, keep_bin)?;
-
-    if a.print_sbatch {
-        for job in [Job::Prepare, Job::Shards, Job::Merge] {
-            let path = f.script(job);
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("reading {}", path.display()))?;
+    let req = SubmissionRequest {
+        params: SlurmParams {
+            shards,
+            tasks,
+            partition: a.partition.clone(),
+            time: a.time.clone(),
+            cpus_per_task: a.cpus_per_task,
+        },
+        bin,
+        bin_given: a.bin.is_some(),
+        print_only: a.print_sbatch,
+        wait: a.wait.then(|| Duration::from_secs(a.poll_seconds.max(1))),
+    };
+    let outcome = run_submission(
+        cfg,
+        root,
+        &req,
+        &mut System,
+        &mut std::thread::sleep,
+        &mut |line| eprintln!("{line}"),
+    )?;
+    if let SubmissionOutcome::Printed { scripts, commands } = outcome {
+        for (path, text) in scripts {
             println!("# ---- {} ----\n{text}", path.display());
         }
-        println!(
-            "# ---- submit with ----\n{}",
-            slurm::submit_commands(&f, &p, with_prepare)
-        );
-        return Ok(());
+        println!("# ---- submit with ----\n{commands}");
     }
-
-    let sub = slurm::submit(&mut System, &f, &p, with_prepare)?;
-    match &sub.prepare {
-        Some(j) => eprintln!("slurm: prepare job {}", j.id),
-        None => eprintln!("slurm: demonstrations and checkpoints cached, no prepare job"),
-    }
-    let array = p.tasks.as_ref().map_or(format!("0-{}", shards - 1), |t| {
-        t.iter().map(usize::to_string).collect::<Vec<_>>().join(",")
-    });
-    eprintln!(
-        "slurm: shards job array {} (tasks {array}), merge job {}; logs in {}",
-        sub.shards.id,
-        sub.merge.id,
-        f.logs().display()
-    );
-    if !a.wait {
-        eprintln!(
-            "slurm: follow with `squeue -j {},{}`; the report lands in {}",
-            sub.shards.id,
-            sub.merge.id,
-            paths.results.display()
-        );
-        return Ok(());
-    }
-
-    let mut last = String::new();
-    let outcome = slurm::wait(
-        &mut System,
-        &sub,
-        Duration::from_secs(a.poll_seconds.max(1)),
-        &mut std::thread::sleep,
-        &mut |q| {
-            let line = slurm::summary(q, &sub);
-            if line != last {
-                eprintln!("slurm: {line}");
-                last = line;
-            }
-        },
-    )?;
-    for r in outcome
-        .prepare
-        .iter()
-        .chain(&outcome.shards)
-        .chain(&outcome.merge)
-    {
-        eprintln!("slurm: {}", describe(r));
-    }
-    if outcome.success() {
-        eprintln!(
-            "slurm: done; report and tables in {}",
-            paths.results.display()
-        );
-        return Ok(());
-    }
-    let failed = outcome.failed_tasks(shards, p.tasks.as_deref());
-    if outcome.prepare.iter().any(|r| !r.completed()) {
-        bail!(
-            "the prepare job failed (log: {}): fix it and submit again",
-            f.logs().join("prepare.out").display()
-        );
-    }
-    if !failed.is_empty() {
-        let list: Vec<String> = failed.iter().map(usize::to_string).collect();
-        bail!(
-            "shards {} did not complete (logs: {}/shard-<i>.out); resume them alone with the same command plus `--tasks {}`",
-            list.join(","),
-            f.logs().display(),
-            list.join(",")
-        );
-    }
-    bail!(
-        "the merge job did not complete (log: {}); resubmit it with `sbatch {}`",
-        f.logs().join("merge.out").display(),
-        f.script(Job::Merge).display()
-    )
-}
-
-fn describe(r: &JobRecord) -> String {
-    let task = r
-        .array_task_id
-        .as_deref()
-        .map_or(String::new(), |t| format!("[{t}]"));
-    format!(
-        "{}{task} (job {}) {} exit {}{}",
-        r.name,
-        r.job_id,
-        r.state,
-        r.exit_code,
-        if r.reason == "None" || r.reason.is_empty() {
-            String::new()
-        } else {
-            format!(" ({})", r.reason)
-        }
-    )
+    Ok(())
 }

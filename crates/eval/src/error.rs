@@ -5,9 +5,35 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong while evaluating, storing or reporting.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
-    /// A configuration field is invalid; the message names it.
-    #[error("invalid evaluation config: {0}")]
-    Config(String),
+    /// A parameter the user gave is invalid; `field` names it as the configuration spells it (e.g.
+    /// `eval.rollout.ah`, `protocol.test.episodes`, `shard`).
+    #[error("{field}: {reason}")]
+    Invalid {
+        /// The field at fault, dotted from the configuration's root.
+        field: String,
+        /// What is wrong with its value.
+        reason: String,
+    },
+    /// A request to the policy server is malformed; the message names the part at fault.
+    #[error("request: {0}")]
+    Request(String),
+    /// Records do not fit the protocol (wrong stage's start states, a configuration missing a noise
+    /// level, a tuned configuration without test episodes, unpaired episodes); the message says which.
+    #[error("records: {0}")]
+    Records(String),
+    /// The expert's demonstrations cannot be used (none solved, too few to hold one out).
+    #[error("demonstrations: {0}")]
+    Demonstrations(String),
+    /// An artifact a stage needs is missing (`--cached-only` runs never make them).
+    #[error(
+        "{what} missing at {path} (--cached-only runs only with cached demonstrations and checkpoints)"
+    )]
+    Missing {
+        /// What is missing (`demonstrations`, `checkpoints`).
+        what: &'static str,
+        /// Where it was looked for.
+        path: PathBuf,
+    },
     /// A selector, its parameters or its candidate chunks were rejected (the `bid` crate).
     #[error("selector: {0}")]
     Selector(#[from] bid::Error),
@@ -35,7 +61,7 @@ pub enum EvalError {
     #[error("config TOML: {0}")]
     Toml(#[from] toml::de::Error),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -43,7 +69,7 @@ pub enum EvalError {
         source: std::io::Error,
     },
     /// The results store is inconsistent.
-    #[error("results store {path}: {msg}")]
+    #[error("results store {}: {msg}", path.display())]
     Store {
         /// The store file.
         path: PathBuf,
@@ -51,7 +77,7 @@ pub enum EvalError {
         msg: String,
     },
     /// Plotting failed.
-    #[error("plotting {path}: {msg}")]
+    #[error("plotting {}: {msg}", path.display())]
     Plot {
         /// The figure file.
         path: PathBuf,
@@ -70,6 +96,27 @@ impl EvalError {
         Self::Io {
             path: path.to_path_buf(),
             source,
+        }
+    }
+
+    /// An invalid `field`, with the reason.
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The same error with `prefix.` put before an invalid field's name (nested parameter sets report
+    /// their own field names; the caller knows where they sit in the configuration).
+    pub fn within(self, prefix: &str) -> Self {
+        match self {
+            Self::Invalid { field, reason } => Self::Invalid {
+                field: format!("{prefix}.{field}"),
+                reason,
+            },
+            Self::Selector(e) => Self::invalid(prefix, e.to_string()),
+            other => other,
         }
     }
 }

@@ -3,11 +3,10 @@
 
 use eval::rollouts::lockstep::{Job, Lockstep, run_jobs};
 use eval::rollouts::noise::NoiseParams;
-use eval::rollouts::policy::VqBetPolicy;
+use eval::rollouts::policy::{ChunkPolicy, PolicyPair, VqBetPolicy};
 use eval::rollouts::records::EpisodeResult;
-use eval::rollouts::rollout::{RolloutParams, Scratch, run_episode};
+use eval::rollouts::rollout::{RolloutParams, ValidRun, run_episode};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
-use eval::rollouts::sweep::build_selector;
 use pusht_sim::{EnvParams, PushTEnv};
 
 fn policies() -> (VqBetPolicy, VqBetPolicy) {
@@ -19,7 +18,7 @@ fn policies() -> (VqBetPolicy, VqBetPolicy) {
 
 /// TV-BID at AH = 1 and AH = 3 with noise, vanilla sampling (no weak policy), and the smoothing
 /// baselines (temporal ensembling at AH = 1, EMA at AH = 1 and 3), mixed.
-fn configs() -> Vec<(RunConfig, RolloutParams)> {
+fn configs() -> Vec<ValidRun> {
     let mk = |ah: usize, selector: SelectorSpec| {
         let c = RunConfig {
             ah,
@@ -27,7 +26,6 @@ fn configs() -> Vec<(RunConfig, RolloutParams)> {
             selector,
         };
         let r = RolloutParams {
-            ah,
             n_samples: 6,
             n_weak: 6,
             temperature: 1.0,
@@ -35,7 +33,8 @@ fn configs() -> Vec<(RunConfig, RolloutParams)> {
             noise: NoiseParams::official(1.0),
             ..RolloutParams::default()
         };
-        (c, r)
+        let ph = policies().0.chunk_len();
+        ValidRun::new(c, &r, &bid::Params::default(), ph).unwrap()
     };
     vec![
         mk(1, SelectorSpec::TvBid { s: 1.0, bins: 12 }),
@@ -47,13 +46,12 @@ fn configs() -> Vec<(RunConfig, RolloutParams)> {
     ]
 }
 
-fn jobs(cfgs: &[(RunConfig, RolloutParams)]) -> Vec<Job<'_>> {
+fn jobs(runs: &[ValidRun]) -> Vec<Job<'_>> {
     let mut v = Vec::new();
-    for (k, (c, r)) in cfgs.iter().enumerate() {
+    for (k, run) in runs.iter().enumerate() {
         for episode in 0..5 {
             v.push(Job {
-                config: c,
-                rollout: r,
+                run,
                 seed: k as u64,
                 episode,
             });
@@ -71,11 +69,12 @@ fn lockstep(threads: usize, batch: usize, jobs: &[Job<'_>]) -> Vec<EpisodeResult
     pool.install(|| {
         run_jobs(
             jobs,
-            &bid::Params::default(),
-            &s,
-            &w,
+            PolicyPair {
+                strong: &s,
+                weak: &w,
+            },
             &EnvParams::default(),
-            Lockstep { batch },
+            Lockstep::new(batch).unwrap(),
             &|_| {},
         )
         .unwrap()
@@ -115,40 +114,48 @@ fn lockstep_equals_the_one_episode_path() {
     let batched = lockstep(2, 16, &all);
     let (mut s, mut w) = policies();
     let mut env = PushTEnv::new(EnvParams::default()).unwrap();
-    let mut scratch = Scratch::default();
     for (job, want) in all.iter().zip(&batched) {
-        let mut sel = build_selector(job.config, &bid::Params::default()).unwrap();
-        let weak = job.config.selector.needs_weak().then_some(&mut w);
-        let got = run_episode(
-            &mut env,
-            &mut s,
-            weak,
-            sel.as_mut(),
-            job.rollout,
-            job.seed,
-            job.episode,
-            &mut scratch,
-            None,
-        )
-        .unwrap();
+        let weak = job.run.config().selector.needs_weak().then_some(&mut w);
+        let got =
+            run_episode(&mut env, &mut s, weak, job.run, job.seed, job.episode, None).unwrap();
         assert_eq!(&got, want, "episode {} seed {}", job.episode, job.seed);
     }
 }
 
 #[test]
 fn a_zero_batch_is_an_error_naming_it() {
-    let cfgs = configs();
-    let all = jobs(&cfgs);
+    let e = Lockstep::new(0).unwrap_err().to_string();
+    assert!(e.starts_with("batch:"), "{e}");
+    // A run checked for another chunk length is refused before anything runs.
     let (s, w) = policies();
-    let e = run_jobs(
-        &all,
+    let ph = s.chunk_len();
+    let other = ValidRun::new(
+        RunConfig {
+            ah: 1,
+            noise: 0.0,
+            selector: SelectorSpec::Random,
+        },
+        &RolloutParams::default(),
         &bid::Params::default(),
-        &s,
-        &w,
+        ph + 1,
+    )
+    .unwrap();
+    let job = [Job {
+        run: &other,
+        seed: 0,
+        episode: 0,
+    }];
+    let e = run_jobs(
+        &job,
+        PolicyPair {
+            strong: &s,
+            weak: &w,
+        },
         &EnvParams::default(),
-        Lockstep { batch: 0 },
+        Lockstep::default(),
         &|_| {},
     )
-    .unwrap_err();
-    assert!(e.to_string().contains("batch"), "{e}");
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("policy:"), "{e}");
 }

@@ -1,4 +1,4 @@
-//! Rollout contracts of issue 12: common random numbers (noise draws keyed by (seed, episode, index),
+//! Rollout contracts: common random numbers (noise draws keyed by (seed, episode, index),
 //! shared by every selector and independent of the sampling streams), the recorded noise size, and the
 //! `ema` / `temporal-ensemble` baselines against a direct composition of `bid::Ema` /
 //! `bid::TemporalEnsemble` with `eval::rollouts::noise::ActionNoise`.
@@ -8,9 +8,8 @@ use eval::rollouts::noise::{ActionNoise, NoiseParams, ar1_innovation, official_m
 use eval::rollouts::noise_size::NoiseSize;
 use eval::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples, ScriptedPolicy};
 use eval::rollouts::records::EpisodeResult;
-use eval::rollouts::rollout::{Recording, RolloutParams, Scratch, run_episode};
+use eval::rollouts::rollout::{Recording, RolloutParams, ValidRun, run_episode};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
-use eval::rollouts::sweep::build_selector;
 use pusht_sim::{EnvParams, PushTEnv};
 use rand_chacha::ChaCha8Rng;
 
@@ -43,22 +42,11 @@ fn record<P: ChunkPolicy>(
     episode: usize,
 ) -> (EpisodeResult, Recording) {
     let c = config(params.ah, params.noise.level, spec);
-    let mut sel = build_selector(&c, &bid::Params::default()).unwrap();
+    let run = ValidRun::new(c, params, &bid::Params::default(), strong.chunk_len()).unwrap();
     let mut env = PushTEnv::new(EnvParams::default()).unwrap();
     let mut rec = Recording::default();
     let weak = spec.needs_weak().then_some(weak);
-    let r = run_episode(
-        &mut env,
-        strong,
-        weak,
-        sel.as_mut(),
-        params,
-        seed,
-        episode,
-        &mut Scratch::default(),
-        Some(&mut rec),
-    )
-    .unwrap();
+    let r = run_episode(&mut env, strong, weak, &run, seed, episode, Some(&mut rec)).unwrap();
     (r, rec)
 }
 
@@ -179,21 +167,24 @@ fn stores_written_before_noise_size_still_load() {
 
 #[test]
 fn temporal_ensemble_refuses_open_loop_at_check_time() {
-    let e = build_selector(
-        &config(3, 0.0, SelectorSpec::TemporalEnsemble),
-        &bid::Params::default(),
-    )
-    .err()
-    .expect("AH = 3 must be refused")
-    .to_string();
+    let run = |ah, selector| {
+        ValidRun::new(
+            config(ah, 0.0, selector),
+            &RolloutParams::default(),
+            &bid::Params::default(),
+            5,
+        )
+    };
+    let e = run(3, SelectorSpec::TemporalEnsemble)
+        .err()
+        .expect("AH = 3 must be refused")
+        .to_string();
     assert!(
         e.contains("temporal-ensemble") && e.contains("ah = 1"),
         "{e}"
     );
     for ah in [1, 3] {
-        assert!(
-            build_selector(&config(ah, 0.0, SelectorSpec::Ema), &bid::Params::default()).is_ok()
-        );
+        assert!(run(ah, SelectorSpec::Ema).is_ok());
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use eval::protocol::stages::Stage;
-use eval::reproduce::config::ReproduceConfig;
+use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
 use eval::reproduce::pipeline::{Observer, Options, Outcome, Run, reproduce};
 use eval::rollouts::lockstep::Lockstep;
 use eval::rollouts::records::UnitRecord;
@@ -54,7 +54,7 @@ impl Observer for StopAfter {
     }
 }
 
-fn run(cfg: &ReproduceConfig, root: &Path, opts: &Options, obs: &mut dyn Observer) -> Run {
+fn run(cfg: &ValidReproduceConfig, root: &Path, opts: &Options, obs: &mut dyn Observer) -> Run {
     reproduce(cfg, root, opts, obs).unwrap()
 }
 
@@ -74,7 +74,7 @@ fn sorted_lines(p: &Path) -> Vec<String> {
 
 #[test]
 fn reproduce_runs_reuses_resumes_and_shards() {
-    let cfg = ReproduceConfig::preset("smoke").unwrap();
+    let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
     let a = tmp("a");
 
     // From nothing to the report.
@@ -96,7 +96,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
     assert_eq!(first.stages[3].units_run, all_test.len());
     assert!(all_test.len() > cfg.test_units(None).len());
     // Stores hold exactly the units, each episode from its stage's start states.
-    let protocol = cfg.protocol().unwrap();
+    let protocol = cfg.protocol();
     for (stage, n) in [
         (Stage::Tuning, tuning_units.len()),
         (Stage::Test, all_test.len()),
@@ -147,7 +147,7 @@ fn reproduce_runs_reuses_resumes_and_shards() {
     copy_dir(&a.join("data"), &b.join("data"));
     copy_dir(&a.join("runs"), &b.join("runs"));
     let slow = Options {
-        lockstep: Lockstep { batch: 1 },
+        lockstep: Lockstep::new(1).unwrap(),
         ..Options::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()

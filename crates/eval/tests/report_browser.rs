@@ -24,7 +24,7 @@ fn browser() -> Option<PathBuf> {
 
 /// The `smoke` preset's report, from nothing: (report.html, figures, GIFs) as `report.md` lists them.
 fn make_report(dir: &Path) -> (PathBuf, usize, usize) {
-    let cfg = ReproduceConfig::preset("smoke").unwrap();
+    let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
     let run = reproduce(&cfg, dir, &Default::default(), &mut vqbet::train::Silent).unwrap();
     let Outcome::Reported { files, .. } = run.outcome else {
         panic!("no report: {:?}", run.outcome);

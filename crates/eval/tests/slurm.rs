@@ -5,11 +5,11 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use eval::reproduce::config::ReproduceConfig;
-use eval::reproduce::slurm::{
-    self, Job, JobFolder, JobId, Output, QueueEntry, Runner, SlurmParams, Submitted,
-    ValidSlurmParams,
-};
+use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
+use eval::reproduce::slurm::queue::{self, JobId, Output, QueueEntry, Runner, Submitted};
+use eval::reproduce::slurm::scripts::{self, Job, JobFolder};
+use eval::reproduce::slurm::submission::{SubmissionOutcome, SubmissionRequest, run_submission};
+use eval::reproduce::slurm::{self, SlurmParams, ValidSlurmParams};
 
 fn params() -> SlurmParams {
     SlurmParams {
@@ -21,8 +21,8 @@ fn params() -> SlurmParams {
     }
 }
 
-fn folder(root: &Path, shards: usize) -> (ReproduceConfig, JobFolder) {
-    let cfg = ReproduceConfig::preset("smoke").unwrap();
+fn folder(root: &Path, shards: usize) -> (ValidReproduceConfig, JobFolder) {
+    let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
     let paths = cfg.paths(root);
     let f = JobFolder::new(&paths, root, shards, &cfg.preset);
     (cfg, f)
@@ -81,12 +81,12 @@ fn bad_flags_are_named() {
         shards: 73,
         ..params()
     });
-    assert!(e.contains("--shards 73") && e.contains("72 units"), "{e}");
+    assert!(e.contains("--shards: 73") && e.contains("72 units"), "{e}");
     let e = err(SlurmParams {
         tasks: Some(vec![1, 3]),
         ..params()
     });
-    assert!(e.contains("--tasks 3"), "{e}");
+    assert!(e.contains("--tasks: 3"), "{e}");
     let e = err(SlurmParams {
         partition: Some("gpu; rm -rf".into()),
         ..params()
@@ -171,7 +171,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
         cfg_file.to_str().unwrap()
     );
 
-    let prepare = slurm::render(Job::Prepare, &f, &p).unwrap();
+    let prepare = scripts::render(Job::Prepare, &f, &p).unwrap();
     assert!(prepare.starts_with("#!/bin/bash\n"));
     assert!(prepare.contains(&format!(
         "exec {bin} reproduce-table1 {common} --prepare-only --threads \"${{SLURM_CPUS_PER_TASK:-1}}\""
@@ -188,7 +188,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     }
     assert!(!prepare.contains("--array"));
 
-    let shards = slurm::render(Job::Shards, &f, &p).unwrap();
+    let shards = scripts::render(Job::Shards, &f, &p).unwrap();
     assert!(shards.contains("#SBATCH --array=0-2\n"), "{shards}");
     assert!(shards.contains(&format!(
         "#SBATCH --output={}/shard-%a.out",
@@ -197,7 +197,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     assert!(shards.contains("--cached-only"));
     assert!(shards.contains("--shard \"${SLURM_ARRAY_TASK_ID}/3\""));
 
-    let merge = slurm::render(Job::Merge, &f, &p).unwrap();
+    let merge = scripts::render(Job::Merge, &f, &p).unwrap();
     // One merge per stage, tuning first, then the unsharded run (selection, tuned rows, report).
     let mut at = 0;
     for stage in ["tuning", "test"] {
@@ -225,7 +225,7 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     )));
 
     // Without --time/--partition the site's defaults apply.
-    let plain = slurm::render(Job::Merge, &f, &params().check(72).unwrap()).unwrap();
+    let plain = scripts::render(Job::Merge, &f, &params().check(72).unwrap()).unwrap();
     assert!(!plain.contains("--time") && !plain.contains("--partition"));
 }
 
@@ -234,7 +234,9 @@ fn paths_the_scripts_cannot_hold_are_refused() {
     let p = params().check(72).unwrap();
     for root in ["/cluster/my runs", "/cluster/100%", "relative/root"] {
         let (_, f) = folder(Path::new(root), 3);
-        let e = slurm::render(Job::Shards, &f, &p).unwrap_err().to_string();
+        let e = scripts::render(Job::Shards, &f, &p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(root), "{root}: {e}");
     }
 }
@@ -247,7 +249,7 @@ fn submission_chains_prepare_shards_and_merge() {
     r.reply("sbatch", true, "11\n", "");
     r.reply("sbatch", true, "12\n", "");
     r.reply("sbatch", true, "13;cl\n", "");
-    let sub = slurm::submit(&mut r, &f, &p, true).unwrap();
+    let sub = queue::submit(&mut r, &f, &p, true).unwrap();
     assert_eq!(sub.prepare.as_ref().unwrap().id, "11");
     assert_eq!(sub.shards.id, "12");
     assert_eq!(sub.merge.cluster.as_deref(), Some("cl"));
@@ -283,7 +285,7 @@ fn submission_chains_prepare_shards_and_merge() {
     let mut r = Fake::default();
     r.reply("sbatch", true, "20\n", "");
     r.reply("sbatch", true, "21\n", "");
-    let sub = slurm::submit(&mut r, &f, &p, false).unwrap();
+    let sub = queue::submit(&mut r, &f, &p, false).unwrap();
     assert!(sub.prepare.is_none());
     assert_eq!(
         r.calls[0].1,
@@ -309,7 +311,7 @@ fn a_failed_sbatch_cancels_what_was_submitted() {
         "sbatch: error: Batch job submission failed: Invalid partition name specified",
     );
     r.reply("scancel", true, "", "");
-    let e = slurm::submit(&mut r, &f, &p, true).unwrap_err().to_string();
+    let e = queue::submit(&mut r, &f, &p, true).unwrap_err().to_string();
     assert!(
         e.contains("Invalid partition") && e.contains("cancelled") && e.contains("11"),
         "{e}"
@@ -320,18 +322,18 @@ fn a_failed_sbatch_cancels_what_was_submitted() {
 #[test]
 fn parsable_output() {
     assert_eq!(
-        slurm::parse_parsable("4242\n").unwrap(),
+        queue::parse_parsable("4242\n").unwrap(),
         JobId {
             id: "4242".into(),
             cluster: None
         }
     );
     assert_eq!(
-        slurm::parse_parsable("7;alpha").unwrap().cluster.as_deref(),
+        queue::parse_parsable("7;alpha").unwrap().cluster.as_deref(),
         Some("alpha")
     );
     for bad in ["", "Submitted batch job 12", "12a"] {
-        assert!(slurm::parse_parsable(bad).is_err(), "{bad:?}");
+        assert!(queue::parse_parsable(bad).is_err(), "{bad:?}");
     }
 }
 
@@ -349,20 +351,20 @@ const SCONTROL_MERGE: &str = "JobId=2 JobName=wrap UserId=root(0) JobState=CANCE
 
 #[test]
 fn queue_answers_parse() {
-    let q = slurm::parse_squeue(SQUEUE);
+    let q = queue::parse_squeue(SQUEUE);
     assert_eq!(q.len(), 2);
     assert_eq!(q[0].base_id(), "1");
     assert_eq!(q[1].reason, "Dependency");
-    assert!(slurm::parse_squeue("CLUSTER: alpha\n").is_empty());
+    assert!(queue::parse_squeue("CLUSTER: alpha\n").is_empty());
 
-    let recs = slurm::parse_scontrol(SCONTROL_ARRAY);
+    let recs = queue::parse_scontrol(SCONTROL_ARRAY);
     assert_eq!(recs.len(), 3);
     assert_eq!(recs[1].job_id, "4");
     assert_eq!(recs[1].array_task_id.as_deref(), Some("1"));
     assert_eq!(recs[1].state, "FAILED");
     assert_eq!(recs[1].exit_code, "3:0");
     assert!(recs[0].completed() && !recs[1].completed());
-    let m = slurm::parse_scontrol(SCONTROL_MERGE);
+    let m = queue::parse_scontrol(SCONTROL_MERGE);
     assert_eq!(m[0].reason, "DependencyNeverSatisfied");
     assert_eq!(m[0].tasks(), Vec::<usize>::new());
 }
@@ -395,12 +397,12 @@ fn waiting_reports_the_failed_shard() {
     r.reply("scontrol", true, SCONTROL_ARRAY, "");
     r.reply("scontrol", true, SCONTROL_MERGE, "");
     let (mut sleeps, mut seen) = (0, Vec::new());
-    let out = slurm::wait(
+    let out = queue::wait(
         &mut r,
         &sub,
         Duration::from_secs(1),
         &mut |_| sleeps += 1,
-        &mut |q: &[QueueEntry]| seen.push(slurm::summary(q, &sub)),
+        &mut |q: &[QueueEntry]| seen.push(queue::summary(q, &sub)),
     )
     .unwrap();
     assert_eq!(sleeps, 3, "one sleep between polls, the timeout retried");
@@ -434,7 +436,7 @@ fn waiting_ends_on_a_dependency_never_satisfied_and_survives_forgotten_jobs() {
         "slurm_load_jobs error: Invalid job id specified",
     );
     r.reply("scontrol", true, SCONTROL_MERGE, "");
-    let out = slurm::wait(&mut r, &sub, Duration::ZERO, &mut |_| {}, &mut |_| {}).unwrap();
+    let out = queue::wait(&mut r, &sub, Duration::ZERO, &mut |_| {}, &mut |_| {}).unwrap();
     assert!(out.shards.is_empty());
     assert!(!out.success());
     assert_eq!(out.failed_tasks(2, None), vec![0, 1]);
@@ -449,7 +451,7 @@ fn waiting_ends_on_a_dependency_never_satisfied_and_survives_forgotten_jobs() {
             "slurm_load_jobs error: Unable to contact slurm controller",
         );
     }
-    let e = slurm::wait(&mut r, &sub, Duration::ZERO, &mut |_| {}, &mut |_| {})
+    let e = queue::wait(&mut r, &sub, Duration::ZERO, &mut |_| {}, &mut |_| {})
         .unwrap_err()
         .to_string();
     assert!(e.contains("Unable to contact"), "{e}");
@@ -463,25 +465,28 @@ fn the_job_folder_is_written_and_resubmissions_are_checked() {
     let p: ValidSlurmParams = params().check(72).unwrap();
     let fake_bin = root.join("fake-xtask");
     std::fs::write(&fake_bin, b"v1").unwrap();
-    slurm::write_job_folder(&f, &p, &cfg, &fake_bin, false).unwrap();
+    scripts::write_job_folder(&f, &p, &cfg, &fake_bin, false).unwrap();
     assert_eq!(std::fs::read(&f.bin).unwrap(), b"v1");
     let snap = std::fs::read_to_string(&f.config).unwrap();
-    assert_eq!(ReproduceConfig::from_toml_str(&snap).unwrap(), cfg);
+    assert_eq!(
+        ReproduceConfig::from_toml_str(&snap).unwrap(),
+        *cfg.config()
+    );
     for j in [Job::Prepare, Job::Shards, Job::Merge] {
         assert_eq!(
             std::fs::read_to_string(f.script(j)).unwrap(),
-            slurm::render(j, &f, &p).unwrap()
+            scripts::render(j, &f, &p).unwrap()
         );
     }
     assert!(f.logs().is_dir());
 
     // A resubmission keeps the first submission's binary.
     std::fs::write(&fake_bin, b"v2").unwrap();
-    slurm::write_job_folder(&f, &p, &cfg, &fake_bin, true).unwrap();
+    scripts::write_job_folder(&f, &p, &cfg, &fake_bin, true).unwrap();
     assert_eq!(std::fs::read(&f.bin).unwrap(), b"v1");
 
-    assert!(slurm::needs_prepare(&paths));
-    let e = slurm::check_resubmission(&f, &paths, &[1])
+    assert!(scripts::needs_prepare(&paths));
+    let e = scripts::check_resubmission(&f, &paths, &[1])
         .unwrap_err()
         .to_string();
     assert!(e.contains("without --tasks"), "{e}");
@@ -489,19 +494,19 @@ fn the_job_folder_is_written_and_resubmissions_are_checked() {
     std::fs::create_dir_all(&paths.run_dir).unwrap();
     std::fs::write(paths.strong(), b"").unwrap();
     std::fs::write(paths.weak(), b"").unwrap();
-    assert!(!slurm::needs_prepare(&paths));
+    assert!(!scripts::needs_prepare(&paths));
     std::fs::write(&f.shard_stores[0][0], b"").unwrap();
-    let e = slurm::check_resubmission(&f, &paths, &[1])
+    let e = scripts::check_resubmission(&f, &paths, &[1])
         .unwrap_err()
         .to_string();
     assert!(e.contains("shards 0,2 of 3"), "{e}");
     // A shard needs both its stores (tuning and test).
     std::fs::write(&f.shard_stores[1][0], b"").unwrap();
-    let e = slurm::check_resubmission(&f, &paths, &[1])
+    let e = scripts::check_resubmission(&f, &paths, &[1])
         .unwrap_err()
         .to_string();
     assert!(e.contains("shards 2 of 3"), "{e}");
-    slurm::check_resubmission(&f, &paths, &[1, 2]).unwrap();
+    scripts::check_resubmission(&f, &paths, &[1, 2]).unwrap();
     std::fs::remove_dir_all(&root).unwrap();
 }
 
@@ -509,7 +514,7 @@ fn the_job_folder_is_written_and_resubmissions_are_checked() {
 fn printed_commands_match_what_is_submitted() {
     let (_, f) = folder(Path::new("/r"), 3);
     let p = params().check(72).unwrap();
-    let text = slurm::submit_commands(&f, &p, true);
+    let text = scripts::submit_commands(&f, &p, true);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 3);
     assert_eq!(
@@ -519,5 +524,69 @@ fn printed_commands_match_what_is_submitted() {
             f.script(Job::Shards).display()
         )
     );
-    assert!(!slurm::submit_commands(&f, &p, false).contains("prepare"));
+    assert!(!scripts::submit_commands(&f, &p, false).contains("prepare"));
+}
+
+#[test]
+fn the_submission_flow_writes_submits_waits_and_names_the_tasks_to_resume() {
+    let root = tmp("flow");
+    let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
+    let bin = root.join("fake-xtask");
+    std::fs::write(&bin, b"v1").unwrap();
+    let mut req = SubmissionRequest {
+        params: params(),
+        bin,
+        bin_given: false,
+        print_only: true,
+        wait: None,
+    };
+    let mut said = Vec::new();
+    let out = run_submission(
+        &cfg,
+        &root,
+        &req,
+        &mut Fake::default(),
+        &mut |_| {},
+        &mut |l| said.push(l.to_string()),
+    )
+    .unwrap();
+    let SubmissionOutcome::Printed { scripts, commands } = out else {
+        panic!("{out:?}")
+    };
+    assert_eq!(scripts.len(), 3);
+    // Nothing is cached under the new root: the prepare job comes first.
+    assert!(commands.starts_with("prepare=$(sbatch"), "{commands}");
+    assert!(said.is_empty(), "printing submits nothing: {said:?}");
+
+    // Submitted and waited for: task 1 fails, the merge is cancelled.
+    req.print_only = false;
+    req.wait = Some(Duration::ZERO);
+    let mut r = Fake::default();
+    for id in ["11", "1", "2"] {
+        r.reply("sbatch", true, &format!("{id}\n"), "");
+    }
+    r.reply("squeue", true, "", "");
+    r.reply(
+        "scontrol",
+        false,
+        "",
+        "slurm_load_jobs error: Invalid job id specified",
+    );
+    r.reply("scontrol", true, SCONTROL_ARRAY, "");
+    r.reply("scontrol", true, SCONTROL_MERGE, "");
+    let e = run_submission(&cfg, &root, &req, &mut r, &mut |_| {}, &mut |l| {
+        said.push(l.to_string())
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("shards 1 did not complete") && e.contains("--tasks 1"),
+        "{e}"
+    );
+    assert_eq!(said[0], "slurm: prepare job 11");
+    assert!(
+        said.iter().any(|l| l.contains("FAILED exit 3:0")),
+        "{said:?}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -1,36 +1,57 @@
-//! Contract tests of the sweep: determinism for any thread count, shard + merge = one run, resume.
+//! Contract tests of `run_units`: determinism for any thread count, shard + merge = one run, resume.
 
 use std::sync::atomic::AtomicBool;
 
-use eval::rollouts::policy::ScriptedPolicy;
+use eval::rollouts::lockstep::Lockstep;
+use eval::rollouts::policy::{PolicyPair, ScriptedPolicy};
 use eval::rollouts::records::UnitRecord;
-use eval::rollouts::rollout::RolloutParams;
-use eval::rollouts::spec::{Grid, Shard};
+use eval::rollouts::rollout::{RolloutParams, ValidRun};
+use eval::rollouts::spec::{RunConfig, SelectorSpec, Shard, WorkUnit, units_of};
 use eval::rollouts::store::{Store, merge};
-use eval::rollouts::sweep::{SweepSpec, run_sweep};
+use eval::rollouts::sweep::{SweepOptions, run_units};
 use pusht_sim::EnvParams;
 
-/// A small grid: AH ∈ {1, 3}, η ∈ {0, 1.5}, two s, two b, CQ ∈ {1, 2}, two seeds, 3 episodes of 40 steps.
-fn spec() -> SweepSpec {
-    SweepSpec {
-        grid: Grid {
-            ah: vec![1, 3],
-            noise: vec![0.0, 1.5],
-            s: vec![1.0, 5.0],
-            bins: vec![5, 12],
-            window: vec![1, 2],
-            seeds: 2,
-        },
-        episodes: 3,
-        block: 2,
-        rollout: RolloutParams {
-            n_samples: 8,
-            n_weak: 8,
-            max_steps: 40,
-            ..RolloutParams::default()
-        },
-        selector: bid::Params::default(),
+/// AH ∈ {1, 3}, η ∈ {0, 1.5}: vanilla, BID, TV-BID for two (s, b) and, at AH = 1, SW-BID for two CQ;
+/// two seeds, 3 episodes of 40 steps in blocks of 2.
+fn spec() -> (Vec<WorkUnit>, Vec<ValidRun>) {
+    let mut configs = Vec::new();
+    for ah in [1, 3] {
+        for noise in [0.0, 1.5] {
+            let mut push = |selector| {
+                configs.push(RunConfig {
+                    ah,
+                    noise,
+                    selector,
+                })
+            };
+            push(SelectorSpec::Random);
+            push(SelectorSpec::Bid);
+            for (s, bins) in [(1.0, 5), (5.0, 12)] {
+                push(SelectorSpec::TvBid { s, bins });
+            }
+            if ah == 1 {
+                for window in [1, 2] {
+                    push(SelectorSpec::SwBid {
+                        s: 1.0,
+                        bins: 12,
+                        window,
+                    });
+                }
+            }
+        }
     }
+    let rollout = RolloutParams {
+        n_samples: 8,
+        n_weak: 8,
+        max_steps: 40,
+        ..RolloutParams::default()
+    };
+    let units = units_of(&configs, 2, 3, 2);
+    let runs = units
+        .iter()
+        .map(|u| ValidRun::new(u.config, &rollout, &bid::Params::default(), 5).unwrap())
+        .collect();
+    (units, runs)
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -40,13 +61,16 @@ fn tmp(name: &str) -> std::path::PathBuf {
     dir.join("store.jsonl")
 }
 
-fn run(
-    spec: &SweepSpec,
-    shard: Shard,
-    path: &std::path::Path,
-    threads: usize,
-    stop_after: Option<usize>,
-) -> usize {
+/// Runs shard `shard` of the spec into `path` on `threads` threads; stops after `stop_after` units.
+fn run(shard: Shard, path: &std::path::Path, threads: usize, stop_after: Option<usize>) -> usize {
+    let (units, runs) = spec();
+    let (units, runs): (Vec<WorkUnit>, Vec<ValidRun>) = units
+        .into_iter()
+        .zip(runs)
+        .enumerate()
+        .filter(|(k, _)| k % shard.count == shard.index)
+        .map(|(_, x)| x)
+        .unzip();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -58,21 +82,24 @@ fn run(
     };
     let mut store: Store<UnitRecord> = Store::open(path).unwrap();
     let stop = AtomicBool::new(false);
-    let mut seen = 0;
     pool.install(|| {
-        run_sweep(
-            spec,
-            shard,
-            &policy,
-            &weak,
+        run_units(
+            &units,
+            &runs,
+            PolicyPair {
+                strong: &policy,
+                weak: &weak,
+            },
             &EnvParams::default(),
             &mut store,
-            &stop,
-            &mut |p| {
-                seen = p.done;
-                if Some(p.done) == stop_after {
-                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                }
+            SweepOptions {
+                lockstep: Lockstep::default(),
+                stop: &stop,
+                on_progress: &mut |p| {
+                    if Some(p.done) == stop_after {
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                    }
+                },
             },
         )
         .unwrap()
@@ -90,11 +117,10 @@ fn records(path: &std::path::Path) -> Vec<UnitRecord> {
 
 #[test]
 fn one_and_two_threads_give_identical_records() {
-    let s = spec();
     let (a, b) = (tmp("t1"), tmp("t2"));
-    let n = run(&s, Shard::ALL, &a, 1, None);
-    assert_eq!(n, s.grid.units(s.episodes, s.block).len());
-    run(&s, Shard::ALL, &b, 2, None);
+    let n = run(Shard::ALL, &a, 1, None);
+    assert_eq!(n, spec().0.len());
+    run(Shard::ALL, &b, 2, None);
     assert_eq!(records(&a), records(&b));
     // The grid exercised both TVD estimators: some episodes report a TVD.
     assert!(
@@ -107,12 +133,11 @@ fn one_and_two_threads_give_identical_records() {
 
 #[test]
 fn shards_merged_equal_a_single_run() {
-    let s = spec();
     let single = tmp("single");
-    run(&s, Shard::ALL, &single, 2, None);
+    run(Shard::ALL, &single, 2, None);
     let shards: Vec<_> = (0..3).map(|i| tmp(&format!("shard{i}"))).collect();
     for (i, p) in shards.iter().enumerate() {
-        run(&s, Shard { index: i, count: 3 }, p, 2, None);
+        run(Shard { index: i, count: 3 }, p, 2, None);
     }
     let merged = tmp("merged");
     merge::<UnitRecord>(&shards, &merged).unwrap();
@@ -121,11 +146,10 @@ fn shards_merged_equal_a_single_run() {
 
 #[test]
 fn an_interrupted_sweep_resumes_to_the_same_result() {
-    let s = spec();
     let full = tmp("full");
-    run(&s, Shard::ALL, &full, 2, None);
+    run(Shard::ALL, &full, 2, None);
     let part = tmp("part");
-    let after_stop = run(&s, Shard::ALL, &part, 2, Some(5));
+    let after_stop = run(Shard::ALL, &part, 2, Some(5));
     assert!(
         after_stop < records(&full).len(),
         "the stop flag ended the sweep early"
@@ -134,6 +158,6 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
     let mut bytes = std::fs::read(&part).unwrap();
     bytes.extend_from_slice(b"{\"key\":\"ah=1/noise=0/ran");
     std::fs::write(&part, bytes).unwrap();
-    run(&s, Shard::ALL, &part, 1, None);
+    run(Shard::ALL, &part, 1, None);
     assert_eq!(records(&part), records(&full));
 }

@@ -204,16 +204,6 @@ pub fn to_bytes(
     out
 }
 
-/// Writes `bytes` to `path` through a temporary sibling and a rename (no partial file on interruption).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io("creating", dir, e))?;
-    }
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io("writing", &tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io("renaming to", path, e))
-}
-
 /// Saves a checkpoint atomically.
 pub fn save(
     path: &Path,
@@ -221,7 +211,8 @@ pub fn save(
     train: Option<&TrainState>,
     extra: &[(&str, String)],
 ) -> Result<()> {
-    write_atomic(path, &to_bytes(model, train, extra))
+    crate::files::write_atomic(path, &to_bytes(model, train, extra))
+        .map_err(|e| Error::io("writing", path, e))
 }
 
 /// Loads and validates a checkpoint file.

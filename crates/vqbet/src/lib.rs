@@ -33,6 +33,7 @@ pub mod config;
 mod config_check;
 pub mod data;
 pub mod error;
+pub mod files;
 pub mod float;
 pub mod gpt;
 pub mod heads;

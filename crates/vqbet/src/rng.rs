@@ -26,8 +26,9 @@ pub enum Purpose {
     Validation = 6,
 }
 
-/// SplitMix64 finaliser: a bijective mixer, so distinct keys give distinct seeds.
-fn mix(mut z: u64) -> u64 {
+/// The SplitMix64 finaliser: a bijective 64-bit mixer, so distinct keys give distinct seeds. The one
+/// stream-derivation mixer of the workspace (`eval`'s evaluation streams use it too).
+pub fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -38,10 +39,10 @@ fn mix(mut z: u64) -> u64 {
 pub fn stream(seed: u64, purpose: Purpose, a: u64, b: u64) -> ChaCha8Rng {
     let mut key = [0u8; 32];
     let parts = [
-        mix(seed),
-        mix(seed ^ mix(purpose as u64)),
-        mix(a ^ mix(purpose as u64 + 17)),
-        mix(b ^ mix(a)),
+        splitmix64(seed),
+        splitmix64(seed ^ splitmix64(purpose as u64)),
+        splitmix64(a ^ splitmix64(purpose as u64 + 17)),
+        splitmix64(b ^ splitmix64(a)),
     ];
     for (i, p) in parts.iter().enumerate() {
         key[i * 8..i * 8 + 8].copy_from_slice(&p.to_le_bytes());

@@ -1,5 +1,5 @@
-//! Issue 12's report content from a tuning store and a test store: tuned Table 1, paired claims, grid
-//! sensitivity and the success-vs-η figure.
+//! The protocol's results from a tuning store and a test store: the selections, Table 1 with the tuned
+//! and fixed rows, the paper's claims as paired comparisons with verdicts, and the grid sensitivity.
 //!
 //! The paper's protocol (§5, §5.2): per loop mode (AH) *one* TV-BID configuration and (AH = 1) one SW-BID
 //! configuration, those with the best success averaged over the noise levels. Here that pick is made by
@@ -17,7 +17,6 @@
 //!   detected.
 //! - [`ProtocolReport::grid_sensitivity`]: the per-cell best of the grid, on *tuning* episodes — a
 //!   secondary table showing how much the choice of (s, b, CQ) matters per cell; never Table 1.
-//! - [`success_vs_noise_figures`]: success vs η with 95 % bands, one chart per AH.
 
 use serde::{Deserialize, Serialize};
 
@@ -85,7 +84,7 @@ pub struct PairedClaim {
     pub verdict: String,
 }
 
-/// Everything issue 12's report shows, serialisable for `tables.json`.
+/// Everything the report shows of the protocol, serialisable for `tables.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ProtocolReport {
     /// The configurations chosen on the tuning records (one per AH and family).
@@ -105,7 +104,7 @@ fn check_stage(records: &[UnitRecord], protocol: &Protocol, stage: Stage) -> Res
     for r in records {
         for e in &r.episodes {
             if protocol.env_seed(stage, r.unit.seed, e.episode as u64) != Some(e.env_seed) {
-                return Err(EvalError::Config(format!(
+                return Err(EvalError::Records(format!(
                     "protocol report: {} episode {} starts from reset seed {}, not the {} start state of \
                      seed {} (tuning and test records swapped or mixed?)",
                     r.key,
@@ -236,7 +235,7 @@ pub fn build(
                 .iter()
                 .any(|s| s.config.ah == sel.ah && s.config.selector == sel.spec)
         {
-            return Err(EvalError::Config(format!(
+            return Err(EvalError::Records(format!(
                 "protocol report: the tuned configuration {} at AH = {} has no test episodes",
                 sel.spec.label(),
                 sel.ah

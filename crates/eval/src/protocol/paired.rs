@@ -7,7 +7,7 @@
 //! McNemar p-value on the discordant start states ([`crate::protocol::stats::mcnemar_exact`]) and the minimum
 //! detectable difference at 80 % power, two-sided α = 0.05 ([`crate::protocol::stats::mde_paired`]).
 //!
-//! Verdict of the claim "a beats b" (issue 12): [`PairedVerdict::Holds`] when the interval lies above 0,
+//! Verdict of the claim "a beats b" : [`PairedVerdict::Holds`] when the interval lies above 0,
 //! [`PairedVerdict::Contradicted`] when it lies below 0, otherwise
 //! [`PairedVerdict::NoDifferenceDetected`], which always carries the MDE so "no difference" is read with
 //! the resolution of the cell. The McNemar p-value is reported beside it and does not enter the verdict
@@ -80,7 +80,7 @@ pub fn compare_configs<'a>(
         params,
     )
     .map_err(|e| match e {
-        EvalError::Config(m) => EvalError::Config(format!("{} vs {}: {m}", a.key(), b.key())),
+        EvalError::Records(m) => EvalError::Records(format!("{} vs {}: {m}", a.key(), b.key())),
         other => other,
     })
 }
@@ -117,15 +117,15 @@ pub struct ValidPairedParams(PairedParams);
 impl PairedParams {
     /// Checks the fields; the error names the offending one.
     pub fn check(&self) -> Result<ValidPairedParams> {
-        let bad = |m: String| Err(EvalError::Config(format!("paired comparison: {m}")));
+        let bad = |field: &str, m: String| Err(EvalError::invalid(field, m));
         if self.resamples < 100 {
-            return bad(format!("resamples = {} must be >= 100", self.resamples));
+            return bad("resamples", format!("{} must be >= 100", self.resamples));
         }
         if !(self.alpha > 0.0 && self.alpha < 1.0) {
-            return bad(format!("alpha = {} must be in (0, 1)", self.alpha));
+            return bad("alpha", format!("{} must be in (0, 1)", self.alpha));
         }
         if !(self.power > 0.5 && self.power < 1.0) {
-            return bad(format!("power = {} must be in (0.5, 1)", self.power));
+            return bad("power", format!("{} must be in (0.5, 1)", self.power));
         }
         Ok(ValidPairedParams(*self))
     }
@@ -200,7 +200,7 @@ pub fn compare(
     b: &[EpisodeOutcome],
     params: &ValidPairedParams,
 ) -> Result<PairedComparison> {
-    let bad = |m: String| Err(EvalError::Config(format!("paired comparison: {m}")));
+    let bad = |m: String| Err(EvalError::Records(format!("paired comparison: {m}")));
     if a.is_empty() {
         return bad("no episodes to compare".into());
     }
@@ -211,7 +211,7 @@ pub fn compare(
                 if m.insert((o.seed, o.episode), (o.env_seed, o.success))
                     .is_some()
                 {
-                    return Err(EvalError::Config(format!(
+                    return Err(EvalError::Records(format!(
                         "paired comparison: {name} has (seed {}, episode {}) twice",
                         o.seed, o.episode
                     )));
@@ -369,7 +369,7 @@ mod tests {
         }
         .check()
         .unwrap_err();
-        assert!(e.to_string().contains("power = 0.3"));
+        assert!(e.to_string().starts_with("power: 0.3"), "{e}");
     }
 
     #[test]

@@ -71,7 +71,7 @@ impl TuningSet {
                         Some((stage, k, i)) => format!("{} seed {k} episode {i}", stage.as_str()),
                         None => "no stage".into(),
                     };
-                    return Err(EvalError::Config(format!(
+                    return Err(EvalError::Records(format!(
                         "selection: {} episode {} starts from reset seed {} ({found}), not a tuning start \
                          state of seed {}; configurations are chosen on tuning episodes only",
                         r.key, e.episode, e.env_seed, r.unit.seed
@@ -141,7 +141,7 @@ pub fn select(tuning: &TuningSet, ah: usize, family: Family) -> Result<Option<Se
             .iter()
             .find(|&&l| !per_noise.iter().any(|p| p.0 == l))
         {
-            return Err(EvalError::Config(format!(
+            return Err(EvalError::Records(format!(
                 "selection: {} at AH = {ah} was not run at noise level {missing}; the rule averages over \
                  every level",
                 spec.label()

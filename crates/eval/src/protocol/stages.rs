@@ -73,7 +73,7 @@ pub struct ProtocolParams {
 }
 
 impl Default for ProtocolParams {
-    /// Tuning 200000 + k·200 + i (3 × 50), test 100000 + k·200 + i (3 × 200): issue 12's paper protocol.
+    /// Tuning 200000 + k·200 + i (3 × 50), test 100000 + k·200 + i (3 × 200): the `paper` preset's protocol.
     fn default() -> Self {
         Self {
             stride: 200,
@@ -100,20 +100,25 @@ pub struct Protocol {
 impl ProtocolParams {
     /// Checks the layout; the error names the offending field.
     pub fn check(&self) -> Result<Protocol> {
-        let bad = |m: String| Err(EvalError::Config(format!("protocol: {m}")));
+        let bad = |field: String, m: String| Err(EvalError::invalid(field, m));
         if self.stride == 0 {
-            return bad("stride must be >= 1".into());
+            return bad("stride".into(), "must be >= 1".into());
         }
         let mut ranges = Vec::new();
         for (name, s) in [("tuning", &self.tuning), ("test", &self.test)] {
-            if s.seeds == 0 || s.episodes == 0 {
-                return bad(format!("{name}.seeds and {name}.episodes must be >= 1"));
+            for (field, v) in [("seeds", s.seeds), ("episodes", s.episodes)] {
+                if v == 0 {
+                    return bad(format!("{name}.{field}"), "must be >= 1".into());
+                }
             }
             if s.episodes > self.stride {
-                return bad(format!(
-                    "{name}.episodes = {} exceeds stride = {}: seed k's episodes would reuse seed k+1's start states",
-                    s.episodes, self.stride
-                ));
+                return bad(
+                    format!("{name}.episodes"),
+                    format!(
+                        "{} exceeds stride = {}: seed k's episodes would reuse seed k+1's start states",
+                        s.episodes, self.stride
+                    ),
+                );
             }
             // Last reset seed used: base + (seeds − 1)·stride + episodes − 1.
             let last = (s.seeds - 1)
@@ -122,19 +127,25 @@ impl ProtocolParams {
                 .and_then(|x| x.checked_add(s.episodes - 1))
                 .filter(|&x| x <= u64::from(u32::MAX));
             let Some(last) = last else {
-                return bad(format!(
-                    "{name}: reset seeds from {} overflow u32 (the legacy reset's seed type)",
-                    s.base
-                ));
+                return bad(
+                    format!("{name}.base"),
+                    format!(
+                        "reset seeds from {} overflow u32 (the legacy reset's seed type)",
+                        s.base
+                    ),
+                );
             };
             ranges.push((name, s.base, last));
         }
         let (t, u) = (ranges[0], ranges[1]);
         if t.1 <= u.2 && u.1 <= t.2 {
-            return bad(format!(
-                "tuning reset seeds {}..={} overlap test reset seeds {}..={}",
-                t.1, t.2, u.1, u.2
-            ));
+            return bad(
+                "test.seeds".into(),
+                format!(
+                    "tuning reset seeds {}..={} overlap test reset seeds {}..={}",
+                    t.1, t.2, u.1, u.2
+                ),
+            );
         }
         Ok(Protocol { p: *self })
     }
@@ -241,7 +252,11 @@ mod tests {
         let msg = |p: ProtocolParams| p.check().unwrap_err().to_string();
         let mut p = ProtocolParams::default();
         p.test.episodes = 201;
-        assert!(msg(p).contains("test.episodes = 201"), "{}", msg(p));
+        assert!(
+            msg(p).starts_with("test.episodes: 201 exceeds"),
+            "{}",
+            msg(p)
+        );
         let mut p = ProtocolParams::default();
         p.test.seeds = 501; // 100000 + 500·200 = 200000: reaches the tuning block
         assert!(msg(p).contains("overlap"), "{}", msg(p));
@@ -249,14 +264,18 @@ mod tests {
         assert!(p.check().is_ok());
         let mut p = ProtocolParams::default();
         p.tuning.base = u64::from(u32::MAX) - 10;
-        assert!(msg(p).contains("u32"), "{}", msg(p));
+        assert!(
+            msg(p).starts_with("tuning.base:") && msg(p).contains("u32"),
+            "{}",
+            msg(p)
+        );
         let p = ProtocolParams {
             stride: 0,
             ..Default::default()
         };
-        assert!(msg(p).contains("stride"));
+        assert!(msg(p).starts_with("stride:"));
         let mut p = ProtocolParams::default();
         p.tuning.seeds = 0;
-        assert!(msg(p).contains("tuning.seeds"));
+        assert!(msg(p).starts_with("tuning.seeds:"));
     }
 }

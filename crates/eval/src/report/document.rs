@@ -75,14 +75,10 @@ pub fn write(input: &ReportInput, dir: &Path) -> Result<ReportFiles> {
     Ok(files)
 }
 
-/// Writes through a temporary sibling and a rename, so no partial file is ever left at `path`.
+/// Writes `bytes` to `path` with the workspace's atomic writer ([`vqbet::files::write_atomic`]): no
+/// partial file is ever left at `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.partial",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| EvalError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| EvalError::io(path, e))
+    vqbet::files::write_atomic(path, bytes).map_err(|e| EvalError::io(path, e))
 }
 
 fn markdown(input: &ReportInput, dir: &Path) -> String {

@@ -9,7 +9,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use pusht_sim::dataset::PushTDataset;
-use pusht_sim::expert::{Demo, ExpertParams, generate, to_dataset};
+use pusht_sim::expert::{Demo, DemoSummary, ValidExpertParams, generate, to_dataset};
 
 use crate::error::{EvalError, Result};
 
@@ -22,6 +22,22 @@ pub struct DemoRun {
     pub dataset: PushTDataset,
 }
 
+impl DemoRun {
+    /// Statistics of every episode run (success, lengths, target motion).
+    pub fn summary(&self) -> DemoSummary {
+        DemoSummary::of(&self.demos)
+    }
+
+    /// Reset seeds of the episodes that did not reach the goal.
+    pub fn failed_seeds(&self) -> Vec<u64> {
+        self.demos
+            .iter()
+            .filter(|d| !d.success)
+            .map(|d| d.seed)
+            .collect()
+    }
+}
+
 /// The reset seeds `seed_start .. seed_start + episodes`; an error names the fields when they do not fit
 /// the legacy reset's `u32` seed.
 pub fn seed_range(seed_start: u64, episodes: u64) -> Result<Range<u32>> {
@@ -30,11 +46,14 @@ pub fn seed_range(seed_start: u64, episodes: u64) -> Result<Range<u32>> {
         .filter(|&e| e <= u64::from(u32::MAX));
     match end {
         Some(end) if episodes > 0 => Ok(seed_start as u32..end as u32),
-        Some(_) => Err(EvalError::Config("demos: episodes must be >= 1".into())),
-        None => Err(EvalError::Config(format!(
-            "demos: seed_start {seed_start} + episodes {episodes} exceeds the largest reset seed {}",
-            u32::MAX
-        ))),
+        Some(_) => Err(EvalError::invalid("demos.episodes", "must be >= 1")),
+        None => Err(EvalError::invalid(
+            "demos.seed_start",
+            format!(
+                "{seed_start} + episodes {episodes} exceeds the largest reset seed {}",
+                u32::MAX
+            ),
+        )),
     }
 }
 
@@ -42,20 +61,16 @@ pub fn seed_range(seed_start: u64, episodes: u64) -> Result<Range<u32>> {
 /// episode (from worker threads), and builds the dataset of the successful episodes (all of them with
 /// `keep_failed`). Errors when nothing is left to write.
 pub fn make_demos(
-    params: &ExpertParams,
+    params: &ValidExpertParams,
     seeds: Range<u32>,
     threads: usize,
     keep_failed: bool,
     on_episode: &(dyn Fn(&Demo) + Sync),
 ) -> Result<DemoRun> {
-    let valid = params
-        .clone()
-        .check()
-        .map_err(|e| EvalError::Config(format!("expert parameters: {e}")))?;
-    let demos = generate(&valid, seeds, threads, on_episode)?;
+    let demos = generate(params, seeds, threads, on_episode)?;
     let kept: Vec<&Demo> = demos.iter().filter(|d| d.success || keep_failed).collect();
     if kept.is_empty() {
-        return Err(EvalError::Config(
+        return Err(EvalError::Demonstrations(
             "no episode reached the goal; nothing written (pass --keep-failed to write them anyway)"
                 .into(),
         ));

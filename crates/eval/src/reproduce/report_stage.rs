@@ -2,7 +2,7 @@
 //! success vs η, the executed noise's size, Table 2, Figures 1–2 and rollout GIFs.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use pusht_sim::{EnvParams, PushTEnv};
 
@@ -10,26 +10,26 @@ use crate::error::Result;
 use crate::protocol::claims::{self, ProtocolReport, ReportParams};
 use crate::protocol::paired::PairedParams;
 use crate::protocol::selection::Family;
-use crate::protocol::stages::{Protocol, Stage};
+use crate::protocol::stages::Stage;
 use crate::protocol::summary::summarise;
 use crate::report::document::{ReportFiles, ReportInput, write_atomic};
 use crate::report::success_figure::success_vs_noise_figures;
-use crate::report::tables;
-use crate::report::tables::noise_size_markdown;
-use crate::reproduce::config::{Paths, ReproduceConfig};
+use crate::report::tables::{self, noise_size_markdown};
+use crate::reproduce::config::ValidReproduceConfig;
+use crate::reproduce::config::paths::Paths;
 use crate::reproduce::pipeline::StageRun;
 use crate::rollouts::noise_size::noise_size_table;
-use crate::rollouts::policy::VqBetPolicy;
+use crate::rollouts::policy::{ChunkPolicy, PolicyPair};
 use crate::rollouts::records::UnitRecord;
-use crate::rollouts::rollout::{Recording, Scratch, run_episode};
-use crate::rollouts::spec::{RunConfig, SelectorSpec};
+use crate::rollouts::rollout::{Recording, run_episode};
+use crate::rollouts::spec::{RunConfig, SelectorSpec, WorkUnit};
 
 /// The protocol paragraph: what was trained, the two stages' start states, the statistics.
-fn protocol_text(cfg: &ReproduceConfig, demos: (usize, usize)) -> String {
+fn protocol_text(cfg: &ValidReproduceConfig, demos: Option<(usize, usize)>) -> String {
     let p = &cfg.protocol;
     let r = &cfg.eval.rollout;
     format!(
-        "Protocol: VQ-BeT trained on {} expert demonstrations ({} steps). Start states: the diffusion_policy \
+        "Protocol: {}. Start states: the diffusion_policy \
          legacy reset; *tuning* seed k, episode i uses reset seed {} + k·{} + i ({} seeds × {} episodes), \
          *test* seed k uses {} + k·{} + i ({} seeds × {} episodes), so every seed has its own start states \
          and the two stages never share one. Per loop mode (AH) one TV-BID configuration and (AH = 1) one \
@@ -39,8 +39,11 @@ fn protocol_text(cfg: &ReproduceConfig, demos: (usize, usize)) -> String {
          strong + {} weak samples per decision at temperature {}, success = coverage > 0.95 within {} \
          steps, action noise: {}. ± is the sample std over seeds (ddof = 1, as the paper's); brackets are \
          95 % bootstrap intervals over episodes.",
-        demos.0,
-        demos.1,
+        match demos {
+            Some((episodes, steps)) =>
+                format!("VQ-BeT trained on {episodes} expert demonstrations ({steps} steps)"),
+            None => "the caller's policies".to_string(),
+        },
         p.tuning.base,
         p.stride,
         p.tuning.seeds,
@@ -59,12 +62,11 @@ fn protocol_text(cfg: &ReproduceConfig, demos: (usize, usize)) -> String {
 
 /// Records test episode 0 of seed 0 of vanilla and of the tuned TV-BID at the highest Table 1 noise,
 /// first AH, as GIFs in `dir`.
-fn gifs(
-    cfg: &ReproduceConfig,
-    protocol: &Protocol,
+fn gifs<P: ChunkPolicy>(
+    cfg: &ValidReproduceConfig,
     report: &ProtocolReport,
-    policies: &(VqBetPolicy, VqBetPolicy),
-    dir: &std::path::Path,
+    policies: PolicyPair<'_, P>,
+    dir: &Path,
 ) -> Result<Vec<(String, PathBuf)>> {
     let noise = cfg.test.noise.iter().copied().fold(0.0, f64::max);
     let ah = cfg.test.ah[0];
@@ -78,33 +80,21 @@ fn gifs(
     );
     let mut out = Vec::new();
     for sel in picks.into_iter().take(cfg.report.gifs) {
-        let config = RunConfig {
-            ah,
-            noise,
-            selector: sel,
-        };
-        let unit = crate::rollouts::spec::WorkUnit {
-            config,
+        let unit = WorkUnit {
+            config: RunConfig {
+                ah,
+                noise,
+                selector: sel,
+            },
             seed: 0,
             first_episode: 0,
             episodes: 1,
         };
-        let rollout = cfg.rollout_for(protocol, Stage::Test, &unit)?;
+        let run = cfg.run_for(Stage::Test, &unit)?;
         let mut env = PushTEnv::new(EnvParams::default())?;
-        let mut selector = crate::rollouts::sweep::build_selector(&config, &cfg.eval.selector)?;
-        let (mut s, mut w) = (policies.0.clone(), policies.1.clone());
+        let (mut s, mut w) = (policies.strong.clone(), policies.weak.clone());
         let mut rec = Recording::default();
-        let r = run_episode(
-            &mut env,
-            &mut s,
-            Some(&mut w),
-            selector.as_mut(),
-            &rollout,
-            0,
-            0,
-            &mut Scratch::default(),
-            Some(&mut rec),
-        )?;
+        let r = run_episode(&mut env, &mut s, Some(&mut w), &run, 0, 0, Some(&mut rec))?;
         let bytes = crate::report::media::episode_gif(&rec, 192)?;
         let path = dir.join(format!("rollout-{}.gif", sel.name()));
         write_atomic(&path, &bytes)?;
@@ -126,14 +116,12 @@ fn gifs(
 /// Builds and writes the report into the results folder; returns its content and files. `tuning` and
 /// `test` are the configured units' records in canonical order (so the output does not depend on the
 /// order shards were merged in).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn write(
-    cfg: &ReproduceConfig,
+pub(super) fn write<P: ChunkPolicy>(
+    cfg: &ValidReproduceConfig,
     paths: &Paths,
-    protocol: &Protocol,
     tuning: &[UnitRecord],
     test: &[UnitRecord],
-    policies: &(VqBetPolicy, VqBetPolicy),
+    policies: PolicyPair<'_, P>,
     stages: &[StageRun],
     version: &str,
 ) -> Result<(ProtocolReport, ReportFiles)> {
@@ -151,7 +139,7 @@ pub(super) fn write(
         .filter(|r| cfg.in_table1(&r.unit.config))
         .cloned()
         .collect();
-    let pr = claims::build(tuning, &table1_records, protocol, &params)?;
+    let pr = claims::build(tuning, &table1_records, cfg.protocol(), &params)?;
 
     let mut figures = Vec::new();
     for r in success_vs_noise_figures(&pr, test, &fig_dir, cfg.report.bootstrap)? {
@@ -190,9 +178,13 @@ pub(super) fn write(
     } else {
         noise_size_markdown(&noise_rows)
     };
-    let gifs = gifs(cfg, protocol, &pr, policies, dir)?;
-
-    let ds = pusht_sim::dataset::PushTDataset::read(&paths.dataset)?;
+    let gifs = gifs(cfg, &pr, policies, dir)?;
+    let demos = if paths.dataset.exists() {
+        let ds = pusht_sim::dataset::PushTDataset::read(&paths.dataset)?;
+        Some((ds.num_episodes(), ds.len()))
+    } else {
+        None
+    };
     let mut preamble = Vec::new();
     if !cfg.report.meaningful {
         preamble.push(format!(
@@ -200,7 +192,7 @@ pub(super) fn write(
             cfg.preset
         ));
     }
-    preamble.push(protocol_text(cfg, (ds.num_episodes(), ds.len())));
+    preamble.push(protocol_text(cfg, demos));
     let mut timing =
         String::from("| stage | cached | units run | wall time (s) |\n|---|---|---|---|\n");
     for s in stages {

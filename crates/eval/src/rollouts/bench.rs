@@ -13,8 +13,8 @@ use pusht_sim::EnvParams;
 use crate::error::{EvalError, Result};
 use crate::rollouts::lockstep::{Job, Lockstep, run_jobs};
 use crate::rollouts::noise::NoiseParams;
-use crate::rollouts::policy::ChunkPolicy;
-use crate::rollouts::rollout::RolloutParams;
+use crate::rollouts::policy::{ChunkPolicy, PolicyPair};
+use crate::rollouts::rollout::{RolloutParams, ValidRun};
 use crate::rollouts::spec::{RunConfig, SelectorSpec};
 
 /// One line of `cargo xtask bench rollouts`.
@@ -51,12 +51,12 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
     threads: usize,
     reps: usize,
 ) -> Result<RolloutBench> {
-    if episodes == 0 || threads == 0 || reps == 0 {
-        return Err(EvalError::Config(
-            "episodes, threads and reps must be >= 1".into(),
-        ));
+    for (field, v) in [("episodes", episodes), ("threads", threads), ("reps", reps)] {
+        if v == 0 {
+            return Err(EvalError::invalid(field, "must be >= 1"));
+        }
     }
-    Lockstep { batch }.check()?;
+    let lockstep = Lockstep::new(batch)?;
     let config = RunConfig {
         ah: 1,
         noise: 1.0,
@@ -69,10 +69,15 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
         noise: NoiseParams::official(1.0),
         ..RolloutParams::default()
     };
+    let run = ValidRun::new(
+        config,
+        &rollout,
+        &bid::Params::default(),
+        strong.chunk_len(),
+    )?;
     let jobs: Vec<Job<'_>> = (0..episodes)
         .map(|episode| Job {
-            config: &config,
-            rollout: &rollout,
+            run: &run,
             seed: 0,
             episode,
         })
@@ -80,29 +85,22 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| EvalError::Config(format!("threads: {e}")))?;
-    let timed = |batch: usize| {
+        .map_err(|e| EvalError::invalid("threads", e.to_string()))?;
+    let policies = PolicyPair { strong, weak };
+    let timed = |lockstep: Lockstep| {
         pool.install(|| {
             let t0 = Instant::now();
-            let r = run_jobs(
-                &jobs,
-                &bid::Params::default(),
-                strong,
-                weak,
-                &EnvParams::default(),
-                Lockstep { batch },
-                &|_| {},
-            )?;
+            let r = run_jobs(&jobs, policies, &EnvParams::default(), lockstep, &|_| {})?;
             Ok::<_, EvalError>((t0.elapsed().as_secs_f64(), r))
         })
     };
     let (mut t1, mut tb) = (f64::INFINITY, f64::INFINITY);
     let (mut r1, mut rb) = (Vec::new(), Vec::new());
     for _ in 0..reps {
-        let (t, r) = timed(1)?;
+        let (t, r) = timed(Lockstep::new(1)?)?;
         t1 = t1.min(t);
         r1 = r;
-        let (t, r) = timed(batch)?;
+        let (t, r) = timed(lockstep)?;
         tb = tb.min(t);
         rb = r;
     }

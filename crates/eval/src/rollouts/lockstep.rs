@@ -23,22 +23,21 @@ use bid::Selector;
 use pusht_sim::{EnvParams, PushTEnv};
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::policy::{ChunkPolicy, Draw, PolicyPair, PolicySamples, Window, draw_batch};
 use crate::rollouts::records::EpisodeResult;
-use crate::rollouts::rollout::{EpisodeRun, RolloutParams};
-use crate::rollouts::spec::RunConfig;
-use crate::rollouts::sweep::build_selector;
+use crate::rollouts::rollout::EpisodeRun;
+use crate::rollouts::rollout::ValidRun;
 
 /// Episodes per worker batch by default. On 2 cores (`cpu` preset, `cargo xtask bench rollouts
 /// --threads 2`) batches of 8 / 16 / 32 gave 8100 / 8550 / 8430 episode-steps/s (16 and 32 equal within
 /// the noise of the shared machine; 32 leaves room for larger models). Results do not depend on it.
 pub const DEFAULT_BATCH: usize = 32;
 
-/// How many episodes each worker advances together.
+/// How many episodes each worker advances together: at least one (checked by [`Lockstep::new`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "usize", into = "usize")]
 pub struct Lockstep {
-    /// Episodes in flight per worker thread (1 = one episode at a time, the unbatched path).
-    pub batch: usize,
+    batch: usize,
 }
 
 impl Default for Lockstep {
@@ -50,22 +49,38 @@ impl Default for Lockstep {
 }
 
 impl Lockstep {
-    /// Checks the batch size.
-    pub fn check(&self) -> Result<()> {
-        if self.batch == 0 {
-            return Err(EvalError::Config("batch must be >= 1".into()));
+    /// `batch` episodes in flight per worker thread (1 = one episode at a time, the unbatched path).
+    pub fn new(batch: usize) -> Result<Self> {
+        if batch == 0 {
+            return Err(EvalError::invalid("batch", "must be >= 1"));
         }
-        Ok(())
+        Ok(Self { batch })
+    }
+
+    /// Episodes in flight per worker thread.
+    pub fn batch(&self) -> usize {
+        self.batch
+    }
+}
+
+impl TryFrom<usize> for Lockstep {
+    type Error = EvalError;
+    fn try_from(batch: usize) -> Result<Self> {
+        Self::new(batch)
+    }
+}
+
+impl From<Lockstep> for usize {
+    fn from(l: Lockstep) -> usize {
+        l.batch
     }
 }
 
 /// One episode to run.
 #[derive(Clone, Copy, Debug)]
 pub struct Job<'a> {
-    /// Its configuration (selector, AH, noise level).
-    pub config: &'a RunConfig,
-    /// Its rollout settings (already specialised to `config`).
-    pub rollout: &'a RolloutParams,
+    /// Its run: configuration, rollout settings and selector, checked.
+    pub run: &'a ValidRun,
     /// Evaluation seed.
     pub seed: u64,
     /// Episode index.
@@ -77,24 +92,21 @@ pub struct Job<'a> {
 /// as episodes finish.
 pub fn run_jobs<P: ChunkPolicy + Sync>(
     jobs: &[Job<'_>],
-    selector: &bid::Params,
-    strong: &P,
-    weak: &P,
+    policies: PolicyPair<'_, P>,
     env_params: &EnvParams,
     lockstep: Lockstep,
     on_episode: &(dyn Fn(&EpisodeResult) + Sync),
 ) -> Result<Vec<EpisodeResult>> {
-    lockstep.check()?;
-    let ph = strong.chunk_len();
-    // Fail on bad settings before spawning work (consecutive jobs usually share a configuration).
-    for (i, j) in jobs.iter().enumerate() {
-        let same = i > 0
-            && std::ptr::eq(jobs[i - 1].config, j.config)
-            && std::ptr::eq(jobs[i - 1].rollout, j.rollout);
-        if !same {
-            j.rollout.check(ph)?;
-            build_selector(j.config, selector)?;
-        }
+    let ph = policies.strong.chunk_len();
+    if let Some(j) = jobs.iter().find(|j| j.run.rollout().chunk_len() != ph) {
+        return Err(EvalError::invalid(
+            "policy",
+            format!(
+                "chunks of {ph} actions, but {} was checked for {}",
+                j.run.config().key(),
+                j.run.rollout().chunk_len()
+            ),
+        ));
     }
     PushTEnv::new(env_params.clone())?;
     if jobs.is_empty() {
@@ -108,7 +120,6 @@ pub fn run_jobs<P: ChunkPolicy + Sync>(
     let error: Mutex<Option<EvalError>> = Mutex::new(None);
     let ctx = Ctx {
         jobs,
-        selector,
         env_params,
         batch,
         next: &next,
@@ -120,7 +131,7 @@ pub fn run_jobs<P: ChunkPolicy + Sync>(
             let (ctx, done, error) = (&ctx, &done, &error);
             sc.spawn(move |_| {
                 let mut local = Vec::new();
-                let (mut s, mut w) = (strong.clone(), weak.clone());
+                let (mut s, mut w) = (policies.strong.clone(), policies.weak.clone());
                 let r = worker(ctx, &mut s, &mut w, &mut local);
                 done.lock().expect("no panics hold it").extend(local);
                 if let Err(e) = r {
@@ -141,7 +152,6 @@ pub fn run_jobs<P: ChunkPolicy + Sync>(
 
 struct Ctx<'a, 'j> {
     jobs: &'a [Job<'j>],
-    selector: &'a bid::Params,
     env_params: &'a EnvParams,
     batch: usize,
     next: &'a AtomicUsize,
@@ -157,9 +167,32 @@ struct Slot {
     selector: Box<dyn Selector>,
     strong: PolicySamples,
     weak: PolicySamples,
+    n_strong: usize,
+    n_weak: usize,
 }
 
-type Window = [[f32; OBS_DIM]; OBS_WINDOW];
+impl Slot {
+    /// This episode's part of a batched draw from the strong (or weak) policy.
+    fn draw(&mut self, weak: bool) -> Draw<'_> {
+        let window = *self.run.window();
+        let (rng_strong, rng_weak) = self.run.rngs();
+        if weak {
+            Draw {
+                window,
+                n: self.n_weak,
+                rng: rng_weak,
+                out: &mut self.weak,
+            }
+        } else {
+            Draw {
+                window,
+                n: self.n_strong,
+                rng: rng_strong,
+                out: &mut self.strong,
+            }
+        }
+    }
+}
 
 fn worker<P: ChunkPolicy>(
     ctx: &Ctx<'_, '_>,
@@ -167,7 +200,6 @@ fn worker<P: ChunkPolicy>(
     weak: &mut P,
     out: &mut Vec<(usize, EpisodeResult)>,
 ) -> Result<()> {
-    let ph = strong.chunk_len();
     let mut slots: Vec<Slot> = Vec::with_capacity(ctx.batch);
     let mut spare: Vec<(PushTEnv, PolicySamples, PolicySamples)> = Vec::new();
     let mut windows: Vec<Window> = Vec::with_capacity(ctx.batch);
@@ -189,16 +221,16 @@ fn worker<P: ChunkPolicy>(
                     PolicySamples::default(),
                 ),
             };
-            let mut selector = build_selector(job.config, ctx.selector)?;
+            let mut selector = job.run.selector().build();
             let run = EpisodeRun::start(
                 &mut env,
                 selector.as_mut(),
-                job.rollout,
-                ph,
+                job.run.rollout(),
                 job.seed,
                 job.episode,
                 None,
             )?;
+            let rollout = job.run.rollout();
             slots.push(Slot {
                 job: j,
                 run,
@@ -206,6 +238,8 @@ fn worker<P: ChunkPolicy>(
                 selector,
                 strong: s,
                 weak: w,
+                n_strong: rollout.n_samples,
+                n_weak: rollout.n_weak,
             });
         }
         if slots.is_empty() {
@@ -214,7 +248,7 @@ fn worker<P: ChunkPolicy>(
         // Batched decisions, one round per distinct temperature (usually one).
         temps.clear();
         for s in slots.iter().filter(|s| s.run.needs_decision()) {
-            let t = ctx.jobs[s.job].rollout.temperature;
+            let t = ctx.jobs[s.job].run.rollout().temperature;
             if !temps.iter().any(|x| x.to_bits() == t.to_bits()) {
                 temps.push(t);
             }
@@ -222,21 +256,23 @@ fn worker<P: ChunkPolicy>(
         for &t in &temps {
             let deciding = |s: &Slot| {
                 s.run.needs_decision()
-                    && ctx.jobs[s.job].rollout.temperature.to_bits() == t.to_bits()
+                    && ctx.jobs[s.job].run.rollout().temperature.to_bits() == t.to_bits()
             };
             group.clear();
             group.extend((0..slots.len()).filter(|&i| deciding(&slots[i])));
-            batch_draw(strong, &mut slots, &group, &mut windows, t, ctx, false)?;
+            draw_batch(strong, t, &mut slots, &group, &mut windows, |s| {
+                s.draw(false)
+            })?;
             for &i in &group {
                 let s = &mut slots[i];
                 s.weak.n = 0;
                 s.weak.chunks.clear();
             }
             group.retain(|&i| {
-                let job = &ctx.jobs[slots[i].job];
-                job.config.selector.needs_weak() && job.rollout.n_weak > 0
+                let run = ctx.jobs[slots[i].job].run;
+                run.config().selector.needs_weak() && run.rollout().n_weak > 0
             });
-            batch_draw(weak, &mut slots, &group, &mut windows, t, ctx, true)?;
+            draw_batch(weak, t, &mut slots, &group, &mut windows, |s| s.draw(true))?;
             for s in slots.iter_mut().filter(|s| deciding(s)) {
                 s.run
                     .decide(s.selector.as_mut(), &s.strong, &s.weak, None)?;
@@ -258,47 +294,4 @@ fn worker<P: ChunkPolicy>(
             }
         }
     }
-}
-
-/// One batched forward of `policy` over the windows of `slots[group]`, then each slot's draws.
-fn batch_draw<P: ChunkPolicy>(
-    policy: &mut P,
-    slots: &mut [Slot],
-    group: &[usize],
-    windows: &mut Vec<Window>,
-    temperature: f32,
-    ctx: &Ctx<'_, '_>,
-    weak: bool,
-) -> Result<()> {
-    if group.is_empty() {
-        return Ok(());
-    }
-    windows.clear();
-    windows.extend(group.iter().map(|&i| *slots[i].run.window()));
-    policy.prepare_batch(windows, temperature)?;
-    for (k, &i) in group.iter().enumerate() {
-        let s = &mut slots[i];
-        let rollout = ctx.jobs[s.job].rollout;
-        let (rng_strong, rng_weak) = s.run.rngs();
-        if weak {
-            policy.draw_prepared(
-                windows,
-                k,
-                rollout.n_weak,
-                temperature,
-                rng_weak,
-                &mut s.weak,
-            )?;
-        } else {
-            policy.draw_prepared(
-                windows,
-                k,
-                rollout.n_samples,
-                temperature,
-                rng_strong,
-                &mut s.strong,
-            )?;
-        }
-    }
-    Ok(())
 }

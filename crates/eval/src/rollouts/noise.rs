@@ -17,7 +17,7 @@
 //! √(1−ρ²) ξ_t`, ξ ~ N(0, I), added as `η · scale_px · n_t` to the executed actions only (the prior is not
 //! noised). Both schemes never touch observations.
 //!
-//! **Common random numbers** (issue 12 §2). The randomness of draw j of (seed, episode) is a fresh
+//! **Common random numbers.** The randomness of draw j of (seed, episode) is a fresh
 //! ChaCha8 keyed by (seed, episode, j) ([`crate::rollouts::rng::keyed`]): the official multiplier of draw j is
 //! [`official_multiplier`]`(seed, episode, j)`, and the AR(1) innovation of executed step t is
 //! [`ar1_innovation`]`(seed, episode, t)`. Neither depends on the policy's sampling streams nor on what
@@ -44,6 +44,7 @@ use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::error::{EvalError, Result};
 use crate::rollouts::rng::{Purpose, keyed};
 
 /// Which noise process perturbs the executed actions.
@@ -111,21 +112,23 @@ impl NoiseParams {
         }
     }
 
-    /// Checks the fields; the message names the offending one.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks the fields; the error names the offending one (`level`, `window`, `rho`, `scale_px`).
+    pub fn check(&self) -> Result<()> {
+        let bad = |field: &str, reason: String| Err(EvalError::invalid(field, reason));
         if !self.level.is_finite() || self.level < 0.0 {
-            return Err(format!(
-                "noise level must be finite and >= 0, got {}",
-                self.level
-            ));
+            return bad(
+                "level",
+                format!("must be finite and >= 0, got {}", self.level),
+            );
         }
         match self.scheme {
-            NoiseScheme::Official { window: 0 } => Err("noise window must be >= 1".to_string()),
+            NoiseScheme::Official { window: 0 } => bad("window", "must be >= 1".into()),
             NoiseScheme::Ar1 { rho, .. } if !(0.0..1.0).contains(&rho) => {
-                Err(format!("noise rho must be in [0, 1), got {rho}"))
+                bad("rho", format!("must be in [0, 1), got {rho}"))
             }
-            NoiseScheme::Ar1 { scale_px, .. } if !scale_px.is_finite() || scale_px < 0.0 => Err(
-                format!("noise scale_px must be finite and >= 0, got {scale_px}"),
+            NoiseScheme::Ar1 { scale_px, .. } if !scale_px.is_finite() || scale_px < 0.0 => bad(
+                "scale_px",
+                format!("must be finite and >= 0, got {scale_px}"),
             ),
             _ => Ok(()),
         }
@@ -511,17 +514,13 @@ mod tests {
 
     #[test]
     fn check_names_the_field() {
-        assert!(
-            NoiseParams::official(-1.0)
-                .check()
-                .unwrap_err()
-                .contains("level")
-        );
+        let e = NoiseParams::official(-1.0).check().unwrap_err().to_string();
+        assert!(e.starts_with("level:"), "{e}");
         let mut p = NoiseParams::ar1(1.0);
         p.scheme = NoiseScheme::Ar1 {
             rho: 1.0,
             scale_px: 1.0,
         };
-        assert!(p.check().unwrap_err().contains("rho"));
+        assert!(p.check().unwrap_err().to_string().starts_with("rho:"));
     }
 }

@@ -14,6 +14,9 @@ pub const OBS_DIM: usize = 20;
 /// Observation window (VQ-BeT's `n_obs_steps`).
 pub const OBS_WINDOW: usize = 5;
 
+/// One observation window, oldest observation first.
+pub type Window = [[f32; OBS_DIM]; OBS_WINDOW];
+
 /// Samples of one decision: `n` chunks of `chunk_len` actions, and `n` latents of `latent_dim`.
 #[derive(Clone, Debug, Default)]
 pub struct PolicySamples {
@@ -100,6 +103,60 @@ pub trait ChunkPolicy: Clone + Send {
     }
 }
 
+/// The strong policy that proposes the candidates and the weak one forward contrast compares them
+/// with (the same policy twice for selectors that do not use the weak one).
+pub struct PolicyPair<'a, P> {
+    /// Proposes the N candidate chunks.
+    pub strong: &'a P,
+    /// Early checkpoint of forward contrast.
+    pub weak: &'a P,
+}
+
+impl<P> Clone for PolicyPair<'_, P> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<P> Copy for PolicyPair<'_, P> {}
+
+/// One window's part of a batched draw ([`draw_batch`]): the window, how many chunks, from which
+/// generator, into which samples.
+pub struct Draw<'a> {
+    /// The observation window.
+    pub window: Window,
+    /// Chunks to draw.
+    pub n: usize,
+    /// The generator they come from.
+    pub rng: &'a mut ChaCha8Rng,
+    /// Where they go.
+    pub out: &'a mut PolicySamples,
+}
+
+/// One batched forward of `policy` at `temperature` over the windows of `items[group]` (in `group`'s
+/// order), then each item's draws: what a lockstep step and a batch of server requests share.
+/// `draw` gives an item's part; `windows` is caller-owned scratch. Nothing happens for an empty group.
+pub fn draw_batch<P: ChunkPolicy, T>(
+    policy: &mut P,
+    temperature: f32,
+    items: &mut [T],
+    group: &[usize],
+    windows: &mut Vec<Window>,
+    draw: impl Fn(&mut T) -> Draw<'_>,
+) -> Result<()> {
+    if group.is_empty() {
+        return Ok(());
+    }
+    windows.clear();
+    windows.extend(group.iter().map(|&i| draw(&mut items[i]).window));
+    policy.prepare_batch(windows, temperature)?;
+    for (b, &i) in group.iter().enumerate() {
+        let d = draw(&mut items[i]);
+        policy.draw_prepared(windows, b, d.n, temperature, d.rng, d.out)?;
+    }
+    Ok(())
+}
+
 /// VQ-BeT: one GPT forward per decision (or per lockstep batch of decisions), then `n` independent
 /// code samples.
 #[derive(Clone, Debug)]
@@ -112,10 +169,13 @@ impl VqBetPolicy {
     /// Wraps a loaded VQ-BeT; its observation window must be [`OBS_WINDOW`].
     pub fn new(policy: vqbet::Policy) -> Result<Self> {
         if policy.obs_window() != OBS_WINDOW {
-            return Err(EvalError::Config(format!(
-                "checkpoint observation window is {}, evaluation uses {OBS_WINDOW}",
-                policy.obs_window()
-            )));
+            return Err(EvalError::invalid(
+                "checkpoint",
+                format!(
+                    "observation window is {}, evaluation uses {OBS_WINDOW}",
+                    policy.obs_window()
+                ),
+            ));
         }
         Ok(Self {
             policy,

@@ -50,6 +50,45 @@ pub struct UnitRecord {
     pub episodes: Vec<EpisodeResult>,
 }
 
+/// Plain means over a set of episodes (no intervals: [`crate::protocol::summary`] has those), as
+/// `cargo xtask eval` prints them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodesSummary {
+    /// Episodes.
+    pub episodes: usize,
+    /// Successful episodes.
+    pub successes: usize,
+    /// `successes / episodes` (0 for no episodes).
+    pub success_rate: f64,
+    /// Mean of the per-episode max coverage.
+    pub mean_max_coverage: f64,
+    /// Mean of the final coverage.
+    pub mean_final_coverage: f64,
+    /// Mean episode length (steps).
+    pub mean_steps: f64,
+    /// Mean of the per-episode mean TVD̄ over the episodes that have one.
+    pub mean_tvd: Option<f64>,
+}
+
+impl EpisodesSummary {
+    /// The means of `results`.
+    pub fn of(results: &[EpisodeResult]) -> Self {
+        let n = results.len().max(1) as f64;
+        let mean = |f: fn(&EpisodeResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+        let successes = results.iter().filter(|r| r.success).count();
+        let tvds: Vec<f64> = results.iter().filter_map(|r| r.mean_tvd).collect();
+        Self {
+            episodes: results.len(),
+            successes,
+            success_rate: successes as f64 / n,
+            mean_max_coverage: mean(|r| r.max_coverage),
+            mean_final_coverage: mean(|r| r.final_coverage),
+            mean_steps: mean(|r| r.steps as f64),
+            mean_tvd: (!tvds.is_empty()).then(|| tvds.iter().sum::<f64>() / tvds.len() as f64),
+        }
+    }
+}
+
 impl Keyed for UnitRecord {
     fn key(&self) -> String {
         self.key.clone()

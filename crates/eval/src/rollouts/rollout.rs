@@ -10,7 +10,7 @@
 //!   AH actions are executed and whose rest is the next prior;
 //! * success = coverage > 0.95 at any step (the episode ends there); the limit is 300 steps.
 //!
-//! **Smoothing baselines** (issue 12; selectors that declare a [`bid::Smoothing`]): the chunk is the
+//! **Smoothing baselines** (selectors that declare a [`bid::Smoothing`]): the chunk is the
 //! strong policy's first sample, as for vanilla, then
 //! * `ema` — bid_lerobot's `ema_sampler` (docs/reference/bid-official.md; [`bid::Ema`], β = 0.25): the
 //!   chunk is blended with the prior (the previous decision's *noised* plan shifted by AH) per
@@ -51,6 +51,7 @@ use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
 use crate::rollouts::records::EpisodeResult;
 use crate::rollouts::rng::{Purpose, stream};
+use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// How episodes are run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -87,33 +88,104 @@ impl Default for RolloutParams {
 
 impl RolloutParams {
     /// Checks the fields against a policy's chunk length; errors name the field.
-    pub fn check(&self, chunk_len: usize) -> Result<()> {
-        let bad = |m: String| Err(EvalError::Config(m));
+    pub fn check(&self, chunk_len: usize) -> Result<ValidRollout> {
+        let bad = |field: &str, m: String| Err(EvalError::invalid(field, m));
         if self.ah == 0 || self.ah > chunk_len {
-            return bad(format!(
-                "ah = {} must be in 1..={chunk_len} (the chunk length)",
-                self.ah
-            ));
+            return bad(
+                "ah",
+                format!("{} must be in 1..={chunk_len} (the chunk length)", self.ah),
+            );
         }
         if self.n_samples == 0 {
-            return bad("n_samples must be >= 1".into());
+            return bad("n_samples", "must be >= 1".into());
         }
         if !(self.temperature.is_finite() && self.temperature > 0.0) {
-            return bad(format!(
-                "temperature = {} must be finite and > 0",
-                self.temperature
-            ));
+            return bad(
+                "temperature",
+                format!("{} must be finite and > 0", self.temperature),
+            );
         }
         if self.max_steps == 0 {
-            return bad("max_steps must be >= 1".into());
+            return bad("max_steps", "must be >= 1".into());
         }
         if self.env_seed_start + 1 > u64::from(u32::MAX) {
-            return bad(format!(
-                "env_seed_start = {} does not fit a u32 reset seed",
-                self.env_seed_start
-            ));
+            return bad(
+                "env_seed_start",
+                format!("{} does not fit a u32 reset seed", self.env_seed_start),
+            );
         }
-        self.noise.check().map_err(EvalError::Config)
+        self.noise.check().map_err(|e| e.within("noise"))?;
+        Ok(ValidRollout {
+            params: self.clone(),
+            chunk_len,
+        })
+    }
+}
+
+/// Rollout settings checked for chunks of a given length (by [`RolloutParams::check`]): what episodes
+/// take, so the episode loop never checks them again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidRollout {
+    params: RolloutParams,
+    chunk_len: usize,
+}
+
+impl ValidRollout {
+    /// The chunk length (PH) the settings were checked for.
+    pub fn chunk_len(&self) -> usize {
+        self.chunk_len
+    }
+}
+
+impl std::ops::Deref for ValidRollout {
+    type Target = RolloutParams;
+    fn deref(&self) -> &RolloutParams {
+        &self.params
+    }
+}
+
+/// A run checked against a policy's chunk length: its configuration, its rollout settings (AH and η
+/// taken from the configuration) and its selector. What [`crate::rollouts::lockstep`] and
+/// [`crate::rollouts::sweep`] take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidRun {
+    config: RunConfig,
+    rollout: ValidRollout,
+    selector: ValidSelector,
+}
+
+impl ValidRun {
+    /// Checks `config` with the rollout settings `rollout` (whose `ah` and noise level it sets) and
+    /// the selector base parameters `selector`, for chunks of `chunk_len` actions.
+    pub fn new(
+        config: RunConfig,
+        rollout: &RolloutParams,
+        selector: &bid::Params,
+        chunk_len: usize,
+    ) -> Result<Self> {
+        let mut r = rollout.clone();
+        r.ah = config.ah;
+        r.noise.level = config.noise;
+        Ok(Self {
+            config,
+            rollout: r.check(chunk_len)?,
+            selector: ValidSelector::new(&config.selector, selector, config.ah)?,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &RunConfig {
+        &self.config
+    }
+
+    /// The checked rollout settings.
+    pub fn rollout(&self) -> &ValidRollout {
+        &self.rollout
+    }
+
+    /// The checked selector.
+    pub fn selector(&self) -> &ValidSelector {
+        &self.selector
     }
 }
 
@@ -164,9 +236,7 @@ impl Smoother {
     fn new(smoothing: Smoothing, ph: usize, ah: usize) -> Result<Self> {
         Ok(match smoothing {
             Smoothing::TemporalEnsemble(_) if ah != 1 => {
-                return Err(EvalError::Config(format!(
-                    "ah = {ah}: temporal-ensemble is defined for ah = 1 only"
-                )));
+                return Err(bid::Error::EnsembleAh(ah).into());
             }
             Smoothing::None => Smoother::None,
             Smoothing::Ema(p) => Smoother::Ema(Ema::new(&p, ph)?),
@@ -180,13 +250,6 @@ impl Smoother {
             }
         })
     }
-}
-
-/// Reusable buffers of a worker: one per thread.
-#[derive(Clone, Debug, Default)]
-pub struct Scratch {
-    strong: PolicySamples,
-    weak: PolicySamples,
 }
 
 /// One episode as a state machine, so that a lockstep runner ([`crate::rollouts::lockstep`]) can interleave many:
@@ -228,17 +291,16 @@ pub struct EpisodeRun {
 }
 
 impl EpisodeRun {
-    /// Resets `env` and `selector` for episode `episode` under evaluation seed `seed`. `params` must
-    /// have passed [`RolloutParams::check`] for chunk length `ph` (else: an error).
+    /// Resets `env` and `selector` for episode `episode` under evaluation seed `seed`.
     pub fn start(
         env: &mut PushTEnv,
         selector: &mut dyn Selector,
-        params: &RolloutParams,
-        ph: usize,
+        params: &ValidRollout,
         seed: u64,
         episode: usize,
         recording: Option<&mut Recording>,
     ) -> Result<EpisodeRun> {
+        let ph = params.chunk_len();
         let env_seed = params.env_seed_start + episode as u64;
         let smoother = Smoother::new(selector.smoothing(), ph, params.ah)?;
         selector.reset();
@@ -416,41 +478,50 @@ impl EpisodeRun {
     }
 }
 
-/// Runs episode `episode` under evaluation seed `seed`. `weak` may be `None` for selectors that do not
-/// use it (vanilla, coherence). Returns the episode's result; fills `recording` if given.
+/// Runs episode `episode` of `run` under evaluation seed `seed`, one decision at a time (the lockstep
+/// runner gives the same records for many episodes at once). `weak` may be `None` for selectors that
+/// do not use it (vanilla, coherence). Returns the episode's result; fills `recording` if given.
 pub fn run_episode<P: ChunkPolicy>(
     env: &mut PushTEnv,
     strong: &mut P,
     mut weak: Option<&mut P>,
-    selector: &mut dyn Selector,
-    params: &RolloutParams,
+    run: &ValidRun,
     seed: u64,
     episode: usize,
-    scratch: &mut Scratch,
     mut recording: Option<&mut Recording>,
 ) -> Result<EpisodeResult> {
-    let ph = strong.chunk_len();
-    params.check(ph)?;
-    let mut run = EpisodeRun::start(
+    let params = run.rollout();
+    if params.chunk_len() != strong.chunk_len() {
+        return Err(EvalError::invalid(
+            "policy",
+            format!(
+                "chunks of {} actions, but the run was checked for {}",
+                strong.chunk_len(),
+                params.chunk_len()
+            ),
+        ));
+    }
+    let mut selector = run.selector().build();
+    let mut ep = EpisodeRun::start(
         env,
-        selector,
+        selector.as_mut(),
         params,
-        ph,
         seed,
         episode,
         recording.as_deref_mut(),
     )?;
-    let s = scratch;
-    while !run.is_done() {
-        if run.needs_decision() {
-            let window = *run.window();
-            let (rng_strong, rng_weak) = run.rngs();
+    let (mut strong_samples, mut weak_samples) =
+        (PolicySamples::default(), PolicySamples::default());
+    while !ep.is_done() {
+        if ep.needs_decision() {
+            let window = *ep.window();
+            let (rng_strong, rng_weak) = ep.rngs();
             strong.sample(
                 &window,
                 params.n_samples,
                 params.temperature,
                 rng_strong,
-                &mut s.strong,
+                &mut strong_samples,
             )?;
             let use_weak = weak.is_some() && params.n_weak > 0;
             if let Some(w) = weak.as_deref_mut().filter(|_| use_weak) {
@@ -459,15 +530,66 @@ pub fn run_episode<P: ChunkPolicy>(
                     params.n_weak,
                     params.temperature,
                     rng_weak,
-                    &mut s.weak,
+                    &mut weak_samples,
                 )?;
             } else {
-                s.weak.n = 0;
-                s.weak.chunks.clear();
+                weak_samples.n = 0;
+                weak_samples.chunks.clear();
             }
-            run.decide(selector, &s.strong, &s.weak, recording.as_deref_mut())?;
+            ep.decide(
+                selector.as_mut(),
+                &strong_samples,
+                &weak_samples,
+                recording.as_deref_mut(),
+            )?;
         }
-        run.step(env, recording.as_deref_mut())?;
+        ep.step(env, recording.as_deref_mut())?;
     }
-    Ok(run.result())
+    Ok(ep.result())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rollouts::spec::SelectorSpec;
+
+    #[test]
+    fn a_valid_run_takes_ah_and_noise_from_its_configuration_and_names_bad_fields() {
+        let run = |config: RunConfig| {
+            ValidRun::new(
+                config,
+                &RolloutParams::default(),
+                &bid::Params::default(),
+                5,
+            )
+        };
+        let sw = SelectorSpec::SwBid {
+            s: 1.0,
+            bins: 12,
+            window: 2,
+        };
+        let e = run(RunConfig {
+            ah: 3,
+            noise: 0.0,
+            selector: sw,
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("sw-bid") && e.contains("ah = 1"), "{e}");
+        let e = run(RunConfig {
+            ah: 6,
+            noise: 0.0,
+            selector: SelectorSpec::Random,
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("ah:"), "{e}");
+        let ok = run(RunConfig {
+            ah: 1,
+            noise: 1.5,
+            selector: sw,
+        })
+        .unwrap();
+        assert_eq!((ok.rollout().ah, ok.rollout().noise.level), (1, 1.5));
+    }
 }

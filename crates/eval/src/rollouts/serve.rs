@@ -33,10 +33,11 @@ use serde::{Deserialize, Serialize};
 use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::policy::{
+    ChunkPolicy, Draw, OBS_DIM, OBS_WINDOW, PolicySamples, Window, draw_batch,
+};
 use crate::rollouts::rng::{Purpose, stream};
-use crate::rollouts::spec::RunConfig;
-use crate::rollouts::sweep::build_selector;
+use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// One request line.
 #[derive(Clone, Debug, Deserialize)]
@@ -126,14 +127,13 @@ pub struct ServeParams {
 /// The server's state: a policy pair and its sessions.
 pub struct Server<P: ChunkPolicy> {
     params: ServeParams,
+    selector: ValidSelector,
     strong: P,
     weak: P,
     sessions: BTreeMap<String, Session>,
     /// Windows of the request being served (reused).
     windows: Vec<Window>,
 }
-
-type Window = [[f32; OBS_DIM]; OBS_WINDOW];
 
 /// A request that passed validation.
 struct Checked {
@@ -147,29 +147,34 @@ struct Checked {
 impl<P: ChunkPolicy> Server<P> {
     /// A server for the given policies; checks the settings once.
     pub fn new(params: ServeParams, strong: P, weak: P) -> Result<Self> {
-        let selector = build_selector(&params.config, &params.selector)?;
-        if selector.smoothing() != bid::Smoothing::None {
-            // The blend / ensemble acts on the executed actions across decisions, which the caller owns.
-            return Err(EvalError::Config(format!(
-                "selector {}: smooths the executed actions inside a rollout; the server returns chunks \
-                 only (use random and smooth on the caller's side)",
-                params.config.selector.label()
-            )));
-        }
-        if params.n_samples == 0 || !(params.temperature.is_finite() && params.temperature > 0.0) {
-            return Err(EvalError::Config(
-                "n_samples must be >= 1 and temperature finite and > 0".into(),
+        let c = &params.config;
+        if c.ah == 0 || c.ah > strong.chunk_len() {
+            return Err(EvalError::invalid(
+                "ah",
+                format!("{} outside 1..={}", c.ah, strong.chunk_len()),
             ));
         }
-        if params.config.ah == 0 || params.config.ah > strong.chunk_len() {
-            return Err(EvalError::Config(format!(
-                "ah = {} outside 1..={}",
-                params.config.ah,
-                strong.chunk_len()
-            )));
+        let selector = ValidSelector::new(&c.selector, &params.selector, c.ah)?;
+        if selector.smoothing() != bid::Smoothing::None {
+            // The blend / ensemble acts on the executed actions across decisions, which the caller owns.
+            return Err(EvalError::invalid(
+                "selector",
+                format!(
+                    "{} smooths the executed actions inside a rollout; the server returns chunks \
+                     only (use random and smooth on the caller's side)",
+                    c.selector.label()
+                ),
+            ));
+        }
+        if params.n_samples == 0 {
+            return Err(EvalError::invalid("n_samples", "must be >= 1"));
+        }
+        if !(params.temperature.is_finite() && params.temperature > 0.0) {
+            return Err(EvalError::invalid("temperature", "must be finite and > 0"));
         }
         Ok(Self {
             params,
+            selector,
             strong,
             weak,
             sessions: BTreeMap::new(),
@@ -188,13 +193,13 @@ impl<P: ChunkPolicy> Server<P> {
             }
         };
         let result = match value.get("batch") {
-            Some(_) if value.as_object().is_some_and(|o| o.len() > 1) => Err(EvalError::Config(
+            Some(_) if value.as_object().is_some_and(|o| o.len() > 1) => Err(EvalError::Request(
                 "a batch line holds only \"batch\": put session, obs, ... inside each request"
                     .into(),
             )),
             Some(items) => parse_batch(items).and_then(|reqs| self.handle_batch(reqs)),
             None => serde_json::from_value::<Request>(value)
-                .map_err(|e| EvalError::Config(format!("bad request: {e}")))
+                .map_err(|e| EvalError::Request(format!("bad request: {e}")))
                 .and_then(|req| self.handle(req)),
         };
         result.unwrap_or_else(|e| Response::Error {
@@ -217,15 +222,15 @@ impl<P: ChunkPolicy> Server<P> {
         let mut checked = Vec::with_capacity(reqs.len());
         for (i, req) in reqs.into_iter().enumerate() {
             if checked.iter().any(|c: &Checked| c.session == req.session) {
-                return Err(EvalError::Config(format!(
+                return Err(EvalError::Request(format!(
                     "batch[{i}]: session {:?} appears twice in one batch",
                     req.session
                 )));
             }
-            checked.push(
-                self.check(req)
-                    .map_err(|e| EvalError::Config(format!("batch[{i}]: {e}")))?,
-            );
+            checked.push(self.check(req).map_err(|e| match e {
+                EvalError::Request(m) => EvalError::Request(format!("batch[{i}]: {m}")),
+                other => other,
+            })?);
         }
         Ok(Response::Batch {
             batch: self.serve(checked)?,
@@ -235,19 +240,21 @@ impl<P: ChunkPolicy> Server<P> {
     /// Validates a request (nothing changes on error).
     fn check(&self, req: Request) -> Result<Checked> {
         if req.obs.len() != OBS_WINDOW || req.obs.iter().any(|o| o.len() != OBS_DIM) {
-            return Err(EvalError::Config(format!(
+            return Err(EvalError::Request(format!(
                 "obs must be {OBS_WINDOW} observations of {OBS_DIM} numbers, got {} rows",
                 req.obs.len()
             )));
         }
         if req.obs.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(EvalError::Config("obs contains a non-finite number".into()));
+            return Err(EvalError::Request(
+                "obs contains a non-finite number".into(),
+            ));
         }
         let select = match req.mode.as_str() {
             "select" => true,
             "samples" => false,
             other => {
-                return Err(EvalError::Config(format!(
+                return Err(EvalError::Request(format!(
                     "mode {other:?} is not select or samples"
                 )));
             }
@@ -256,7 +263,7 @@ impl<P: ChunkPolicy> Server<P> {
         if let Some(prior) = &req.prior
             && (prior.len() != ch || prior.iter().flatten().any(|v| !v.is_finite()))
         {
-            return Err(EvalError::Config(format!(
+            return Err(EvalError::Request(format!(
                 "prior must be {ch} finite actions (PH - AH)"
             )));
         }
@@ -279,7 +286,7 @@ impl<P: ChunkPolicy> Server<P> {
         let p = &self.params;
         for r in &reqs {
             if !self.sessions.contains_key(&r.session) {
-                let session = new_session(p, &r.session)?;
+                let session = new_session(p, &self.selector, &r.session);
                 self.sessions.insert(r.session.clone(), session);
             }
         }
@@ -288,23 +295,47 @@ impl<P: ChunkPolicy> Server<P> {
             s.selector.reset();
             s.prior = None;
         }
-        let all: Vec<&Checked> = reqs.iter().collect();
+        // The sessions of this request, in request order, each with its window.
+        let mut items: Vec<(Window, &mut Session)> = Vec::with_capacity(reqs.len());
+        let mut order: Vec<usize> = Vec::with_capacity(reqs.len());
+        for (name, session) in self.sessions.iter_mut() {
+            if let Some(k) = reqs.iter().position(|r| &r.session == name) {
+                order.push(k);
+                items.push((reqs[k].window, session));
+            }
+        }
+        let mut group: Vec<usize> = (0..items.len()).collect();
+        group.sort_by_key(|&i| order[i]);
         let (n, temp) = (p.n_samples, p.temperature);
-        let (sessions, windows) = (&mut self.sessions, &mut self.windows);
-        draw_batch(&mut self.strong, windows, &all, sessions, n, temp, |s| {
-            (&mut s.rng_strong, &mut s.s)
-        })?;
+        draw_batch(
+            &mut self.strong,
+            temp,
+            &mut items,
+            &group,
+            &mut self.windows,
+            |(w, s)| Draw {
+                window: *w,
+                n,
+                rng: &mut s.rng_strong,
+                out: &mut s.s,
+            },
+        )?;
         let needs_weak = p.config.selector.needs_weak();
-        let weak_reqs: Vec<&Checked> = reqs.iter().filter(|r| r.select && needs_weak).collect();
+        group.retain(|&i| reqs[order[i]].select && needs_weak);
         draw_batch(
             &mut self.weak,
-            windows,
-            &weak_reqs,
-            sessions,
-            n,
             temp,
-            |s| (&mut s.rng_weak, &mut s.w),
+            &mut items,
+            &group,
+            &mut self.windows,
+            |(w, s)| Draw {
+                window: *w,
+                n,
+                rng: &mut s.rng_weak,
+                out: &mut s.w,
+            },
         )?;
+        drop(items);
         let ph = self.strong.chunk_len();
         let mut out = Vec::with_capacity(reqs.len());
         for r in &reqs {
@@ -342,63 +373,36 @@ impl<P: ChunkPolicy> Server<P> {
     }
 }
 
-/// One batched forward of `policy` over the windows of `reqs`, then each request's draws from the
-/// stream and into the samples that `slot` picks in its session (nothing for no requests).
-fn draw_batch<P: ChunkPolicy>(
-    policy: &mut P,
-    windows: &mut Vec<Window>,
-    reqs: &[&Checked],
-    sessions: &mut BTreeMap<String, Session>,
-    n: usize,
-    temperature: f32,
-    slot: fn(&mut Session) -> (&mut ChaCha8Rng, &mut PolicySamples),
-) -> Result<()> {
-    if reqs.is_empty() {
-        return Ok(());
-    }
-    windows.clear();
-    windows.extend(reqs.iter().map(|r| r.window));
-    policy.prepare_batch(windows, temperature)?;
-    for (b, r) in reqs.iter().enumerate() {
-        let session = sessions
-            .get_mut(&r.session)
-            .expect("sessions exist before drawing");
-        let (rng, out) = slot(session);
-        policy.draw_prepared(windows, b, n, temperature, rng, out)?;
-    }
-    Ok(())
-}
-
 /// A fresh session: its selector and its random streams, keyed by the server seed and the name.
-fn new_session(p: &ServeParams, name: &str) -> Result<Session> {
+fn new_session(p: &ServeParams, selector: &ValidSelector, name: &str) -> Session {
     let episode = name
         .bytes()
         .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(u64::from(b)));
-    Ok(Session {
-        selector: build_selector(&p.config, &p.selector)?,
+    Session {
+        selector: selector.build(),
         rng_strong: stream(p.seed, episode, Purpose::StrongSamples),
         rng_weak: stream(p.seed, episode, Purpose::WeakSamples),
         prior: None,
         s: PolicySamples::default(),
         w: PolicySamples::default(),
         losses: Losses::new(),
-    })
+    }
 }
 
 /// The requests of a batch line's `"batch"` array.
 fn parse_batch(items: &serde_json::Value) -> Result<Vec<Request>> {
     let items = items
         .as_array()
-        .ok_or_else(|| EvalError::Config("\"batch\" must be an array of requests".into()))?;
+        .ok_or_else(|| EvalError::Request("\"batch\" must be an array of requests".into()))?;
     if items.is_empty() {
-        return Err(EvalError::Config("\"batch\" is empty".into()));
+        return Err(EvalError::Request("\"batch\" is empty".into()));
     }
     items
         .iter()
         .enumerate()
         .map(|(i, v)| {
             Request::deserialize(v)
-                .map_err(|e| EvalError::Config(format!("batch[{i}]: bad request: {e}")))
+                .map_err(|e| EvalError::Request(format!("batch[{i}]: bad request: {e}")))
         })
         .collect()
 }

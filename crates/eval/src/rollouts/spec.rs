@@ -1,22 +1,24 @@
-//! The sweep grid of paper §4.3 and its deterministic split into keyed units of work.
+//! What a run is: the selector and its hyper-parameters, the action horizon and noise level, and the
+//! keyed units of work (configuration, evaluation seed, block of episodes) a sweep is split into.
 //!
-//! For every action horizon AH and noise level η the grid holds the baselines (vanilla, coherence-only,
-//! contrast-only, BID with the paper's uniform mix, the official BID algorithm), TV-BID over
-//! s × b, and (AH = 1 only, as in the paper) sliding-window BID over s × b × CQ. Each (config, evaluation
-//! seed, block of episodes) is one [`WorkUnit`] with a stable key; `--shard i/n` takes every unit whose
-//! index in the canonical order is ≡ i (mod n).
+//! [`RunConfig`] names a run; [`crate::rollouts::rollout::ValidRun`] is one checked against a policy's chunk length, ready to run
+//! (its rollout settings and selector checked once, here, never in the episode loop). Each
+//! (configuration, evaluation seed, block of episodes) is one [`WorkUnit`] with a stable key;
+//! `--shard i/n` takes every unit whose index in the canonical order is ≡ i (mod n).
 //!
 //! ```
-//! use eval::rollouts::spec::{Grid, Shard};
-//! let grid = Grid::paper();
-//! let units = grid.units(50, 10);
-//! // (5 + 16 + 64) configs at AH = 1 and (5 + 16) at AH = 3, for 3 noise levels, 3 seeds, 5 blocks.
-//! assert_eq!(units.len(), (85 + 21) * 3 * 3 * 5);
+//! use eval::rollouts::spec::{RunConfig, SelectorSpec, Shard, units_of};
+//! let configs = [1, 3].map(|ah| RunConfig { ah, noise: 1.0, selector: SelectorSpec::TvBid { s: 1.0, bins: 12 } });
+//! let units = units_of(&configs, 3, 50, 10);
+//! assert_eq!(units.len(), 2 * 3 * 5); // 2 configurations, 3 seeds, 5 blocks of 10 episodes
+//! assert_eq!(units[0].key(), "ah=1/noise=1/tv-bid(s=1,b=12)/seed=0/episodes=0..10");
 //! let shard = Shard::parse("0/4").unwrap();
-//! assert!(shard.select(&units).len() * 4 >= units.len());
+//! assert_eq!(shard.select(&units).len(), 8);
 //! ```
 
 use serde::{Deserialize, Serialize};
+
+use bid::{Selector, SelectorKind};
 
 use crate::error::{EvalError, Result};
 
@@ -51,9 +53,9 @@ pub enum SelectorSpec {
         window: usize,
     },
     /// ACT-style temporal ensembling of the last PH chunks' predictions for the current step (AH = 1;
-    /// `bid::TemporalEnsemble`, m = 0.01). A baseline the paper omits (issue 12).
+    /// `bid::TemporalEnsemble`, m = 0.01). A baseline the paper omits.
     TemporalEnsemble,
-    /// bid_lerobot's EMA sampler (`bid::Ema`, β = 0.25). A baseline the paper omits (issue 12).
+    /// bid_lerobot's EMA sampler (`bid::Ema`, β = 0.25). A baseline the paper omits.
     Ema,
 }
 
@@ -140,104 +142,49 @@ impl WorkUnit {
     }
 }
 
-/// The swept values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Grid {
-    /// Action horizons.
-    pub ah: Vec<usize>,
-    /// Noise levels η.
-    pub noise: Vec<f64>,
-    /// TVD sharpness values s.
-    pub s: Vec<f64>,
-    /// Histogram resolutions b.
-    pub bins: Vec<usize>,
-    /// Sliding-window lengths CQ (used at AH = 1 only).
-    pub window: Vec<usize>,
-    /// Number of evaluation seeds.
-    pub seeds: u64,
+/// A selector specification checked once: builds a fresh selector per episode without checking again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidSelector {
+    kind: SelectorKind,
+    params: bid::ValidParams,
+    ah: usize,
 }
 
-impl Grid {
-    /// The paper's grid (§4.3): AH ∈ {1, 3}, η ∈ {0, 1, 1.5}, s ∈ {1, 2, 3, 5}, b ∈ {5, 8, 12, 16},
-    /// CQ ∈ {1, 2, 3, 4}, three seeds.
-    pub fn paper() -> Self {
-        Self {
-            ah: vec![1, 3],
-            noise: vec![0.0, 1.0, 1.5],
-            s: vec![1.0, 2.0, 3.0, 5.0],
-            bins: vec![5, 8, 12, 16],
-            window: vec![1, 2, 3, 4],
-            seeds: 3,
-        }
-    }
-
-    /// Checks the grid; the message names the offending field.
-    pub fn check(&self, ph: usize) -> Result<()> {
-        let bad = |m: String| Err(EvalError::Config(m));
-        if self.ah.is_empty() || self.noise.is_empty() || self.seeds == 0 {
-            return bad("grid.ah, grid.noise and grid.seeds must be non-empty".into());
-        }
-        if let Some(a) = self.ah.iter().find(|&&a| a == 0 || a > ph) {
-            return bad(format!("grid.ah value {a} outside 1..={ph}"));
-        }
-        if let Some(n) = self.noise.iter().find(|n| !n.is_finite() || **n < 0.0) {
-            return bad(format!("grid.noise value {n} must be finite and >= 0"));
-        }
-        if let Some(s) = self.s.iter().find(|s| !s.is_finite() || **s <= 0.0) {
-            return bad(format!("grid.s value {s} must be finite and > 0"));
-        }
-        if let Some(b) = self.bins.iter().find(|&&b| b == 0) {
-            return bad(format!("grid.bins value {b} must be >= 1"));
-        }
-        if let Some(w) = self.window.iter().find(|&&w| w == 0) {
-            return bad(format!("grid.window value {w} must be >= 1"));
-        }
-        Ok(())
-    }
-
-    /// All configurations in canonical order.
-    pub fn configs(&self) -> Vec<RunConfig> {
-        let mut out = Vec::new();
-        for &ah in &self.ah {
-            for &noise in &self.noise {
-                let mut push = |selector| {
-                    out.push(RunConfig {
-                        ah,
-                        noise,
-                        selector,
-                    })
-                };
-                for sel in [
-                    SelectorSpec::Random,
-                    SelectorSpec::Coherence,
-                    SelectorSpec::Contrast,
-                    SelectorSpec::Bid,
-                    SelectorSpec::BidReference,
-                ] {
-                    push(sel);
-                }
-                for &s in &self.s {
-                    for &bins in &self.bins {
-                        push(SelectorSpec::TvBid { s, bins });
-                    }
-                }
-                if ah == 1 {
-                    for &s in &self.s {
-                        for &bins in &self.bins {
-                            for &window in &self.window {
-                                push(SelectorSpec::SwBid { s, bins, window });
-                            }
-                        }
-                    }
-                }
+impl ValidSelector {
+    /// Checks `spec` at action horizon `ah` on the base parameters `base` (whose `s`, `bins` and
+    /// `window` the spec overrides); errors name the parameter at fault.
+    pub fn new(spec: &SelectorSpec, base: &bid::Params, ah: usize) -> Result<Self> {
+        let mut p = base.clone();
+        match *spec {
+            SelectorSpec::TvBid { s, bins } => {
+                p.s = s;
+                p.bins = bins;
             }
+            SelectorSpec::SwBid { s, bins, window } => {
+                p.s = s;
+                p.bins = bins;
+                p.window = window;
+            }
+            _ => {}
         }
-        out
+        let params = p.check()?;
+        let kind = SelectorKind::from_name(spec.name())?;
+        // Building once checks what depends on AH (SW-BID and temporal ensembling: AH = 1 only).
+        kind.build(&params, ah)
+            .map_err(|e| EvalError::invalid(format!("selector {}", spec.label()), e.to_string()))?;
+        Ok(Self { kind, params, ah })
     }
 
-    /// All units of work for `episodes` episodes per seed, in blocks of `block` episodes.
-    pub fn units(&self, episodes: usize, block: usize) -> Vec<WorkUnit> {
-        units_of(&self.configs(), self.seeds, episodes, block)
+    /// A fresh selector (start of an episode or session).
+    pub fn build(&self) -> Box<dyn Selector> {
+        self.kind
+            .build(&self.params, self.ah)
+            .expect("built once when checked")
+    }
+
+    /// How the selector smooths the executed actions across decisions, if at all.
+    pub fn smoothing(&self) -> bid::Smoothing {
+        self.kind.smoothing()
     }
 }
 
@@ -279,8 +226,12 @@ impl Shard {
 
     /// Parses `i/n` (e.g. `0/4`); the message names the bad part.
     pub fn parse(s: &str) -> Result<Self> {
-        let err =
-            |m: &str| EvalError::Config(format!("shard {s:?}: {m} (expected i/n with 0 <= i < n)"));
+        let err = |m: &str| {
+            EvalError::invalid(
+                "shard",
+                format!("{s:?}: {m} (expected i/n with 0 <= i < n)"),
+            )
+        };
         let (i, n) = s.split_once('/').ok_or_else(|| err("missing '/'"))?;
         let index: usize = i.trim().parse().map_err(|_| err("index is not a number"))?;
         let count: usize = n.trim().parse().map_err(|_| err("count is not a number"))?;
@@ -306,9 +257,25 @@ mod tests {
     use super::*;
     use std::collections::BTreeSet;
 
+    fn configs() -> Vec<RunConfig> {
+        let mut out = Vec::new();
+        for ah in [1, 3] {
+            for noise in [0.0, 1.5] {
+                for selector in [SelectorSpec::Bid, SelectorSpec::TvBid { s: 1.0, bins: 12 }] {
+                    out.push(RunConfig {
+                        ah,
+                        noise,
+                        selector,
+                    });
+                }
+            }
+        }
+        out
+    }
+
     #[test]
     fn keys_are_unique_and_shards_partition_the_work() {
-        let units = Grid::paper().units(7, 3);
+        let units = units_of(&configs(), 3, 7, 3);
         let keys: BTreeSet<String> = units.iter().map(WorkUnit::key).collect();
         assert_eq!(keys.len(), units.len());
         let mut seen = BTreeSet::new();
@@ -322,31 +289,19 @@ mod tests {
 
     #[test]
     fn blocks_cover_every_episode_once() {
-        let units = Grid::paper().units(7, 3);
+        let units = units_of(&configs(), 3, 7, 3);
         let blocks: Vec<(usize, usize)> = units
             .iter()
-            .filter(|u| {
-                u.config.selector == SelectorSpec::Bid
-                    && u.seed == 0
-                    && u.config.ah == 1
-                    && u.config.noise == 0.0
-            })
+            .filter(|u| u.config == configs()[0] && u.seed == 0)
             .map(|u| (u.first_episode, u.episodes))
             .collect();
         assert_eq!(blocks, vec![(0, 3), (3, 3), (6, 1)]);
     }
 
     #[test]
-    fn bad_input_names_the_field() {
+    fn bad_shards_name_the_field() {
         assert!(Shard::parse("4/4").is_err());
-        assert!(
-            Shard::parse("x/4")
-                .unwrap_err()
-                .to_string()
-                .contains("index")
-        );
-        let mut g = Grid::paper();
-        g.ah = vec![6];
-        assert!(g.check(5).unwrap_err().to_string().contains("grid.ah"));
+        let e = Shard::parse("x/4").unwrap_err().to_string();
+        assert!(e.starts_with("shard:") && e.contains("index"), "{e}");
     }
 }

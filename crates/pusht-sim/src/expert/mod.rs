@@ -89,7 +89,7 @@ pub use episode::{Demo, Expert};
 pub use generate::generate;
 #[cfg(feature = "zarr")]
 pub use generate::to_dataset;
-pub use params::{ExpertParams, ValidExpertParams};
+pub use params::{ExpertOverrides, ExpertParams, ValidExpertParams};
 pub use planner::pose_cost;
 #[cfg(feature = "zarr")]
 pub use replay::replay_dataset;

@@ -112,6 +112,38 @@ impl Default for ExpertParams {
     }
 }
 
+/// Fields of [`ExpertParams`] a command line sets one by one; each `Some` replaces the value.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExpertOverrides {
+    /// [`ExpertParams::seed`].
+    pub seed: Option<u64>,
+    /// [`ExpertParams::max_step`].
+    pub max_step: Option<f64>,
+    /// [`ExpertParams::max_lead`].
+    pub max_lead: Option<f64>,
+    /// [`ExpertParams::exec_noise`].
+    pub exec_noise: Option<f64>,
+}
+
+impl ExpertOverrides {
+    /// `params` with the given fields replaced (check the result with [`ExpertParams::check`]).
+    pub fn apply(&self, mut params: ExpertParams) -> ExpertParams {
+        if let Some(v) = self.seed {
+            params.seed = v;
+        }
+        if let Some(v) = self.max_step {
+            params.max_step = v;
+        }
+        if let Some(v) = self.max_lead {
+            params.max_lead = v;
+        }
+        if let Some(v) = self.exec_noise {
+            params.exec_noise = v;
+        }
+        params
+    }
+}
+
 /// Parameters that passed [`ExpertParams::check`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ValidExpertParams(ExpertParams);

@@ -254,7 +254,8 @@ pub fn train(
             start = Some(ck);
         }
     } else {
-        checkpoint::write_atomic(&rd.config(), cfg.to_toml().as_bytes())?;
+        crate::files::write_atomic(&rd.config(), cfg.to_toml().as_bytes())
+            .map_err(|e| Error::io("writing", &rd.config(), e))?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)

@@ -3,7 +3,6 @@
 //! `strong.safetensors`. Every file is written atomically.
 
 use super::runlog::{LogRow, to_csv, to_svg};
-use crate::checkpoint::write_atomic;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -95,7 +94,11 @@ impl RunDir {
 
     /// Writes `loss.csv` and `loss.svg`.
     pub fn write_log(&self, rows: &[LogRow]) -> Result<()> {
-        write_atomic(&self.csv(), to_csv(rows).as_bytes())?;
-        write_atomic(&self.svg(), to_svg(rows).as_bytes())
+        let write = |path: PathBuf, text: String| {
+            crate::files::write_atomic(&path, text.as_bytes())
+                .map_err(|e| Error::io("writing", &path, e))
+        };
+        write(self.csv(), to_csv(rows))?;
+        write(self.svg(), to_svg(rows))
     }
 }

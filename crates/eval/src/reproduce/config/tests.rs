@@ -1,14 +1,26 @@
 //! Tests of the reproduction's configuration: presets, checks, cache keys and unit lists.
 
+use super::presets::{PRESETS, QUICK_TRAIN_STEPS};
 use super::*;
+use crate::protocol::claims::PAPER_TV_BID;
+use crate::protocol::selection::{Family, Selection};
+use crate::protocol::stages::Stage;
 use std::path::Path;
+
+fn paths(c: &ReproduceConfig) -> paths::Paths {
+    c.check().unwrap().paths(Path::new("r"))
+}
 
 #[test]
 fn presets_are_valid_and_round_trip() {
-    for name in ["quick", "smoke", "paper"] {
+    for name in PRESETS {
         let c = ReproduceConfig::preset(name).unwrap();
         c.check().unwrap();
         assert_eq!(ReproduceConfig::from_toml_str(&c.to_toml()).unwrap(), c);
+        assert_eq!(
+            ReproduceConfig::from_toml_str(&c.to_documented_toml()).unwrap(),
+            c
+        );
     }
     assert!(ReproduceConfig::preset("full").is_err());
 }
@@ -18,18 +30,18 @@ fn cache_keys_follow_the_stages_they_depend_on() {
     let a = ReproduceConfig::preset("quick").unwrap();
     let mut b = a.clone();
     b.eval.block += 1;
-    let (pa, pb) = (a.paths(Path::new("r")), b.paths(Path::new("r")));
+    let (pa, pb) = (paths(&a), paths(&b));
     assert_eq!(pa.dataset, pb.dataset);
     assert_eq!(pa.run_dir, pb.run_dir);
     assert_ne!(pa.results, pb.results);
     let mut c = a.clone();
     c.demos.episodes += 1;
-    let pc = c.paths(Path::new("r"));
+    let pc = paths(&c);
     assert_ne!(pa.dataset, pc.dataset);
     assert_ne!(pa.run_dir, pc.run_dir);
     let mut d = a.clone();
     d.demos.expert.exec_noise += 1.0;
-    assert_ne!(pa.dataset, d.paths(Path::new("r")).dataset);
+    assert_ne!(pa.dataset, paths(&d).dataset);
 }
 
 #[test]
@@ -42,29 +54,47 @@ fn unknown_and_bad_fields_are_named() {
             .to_string()
             .contains("episodez")
     );
+    let msg = |c: &ReproduceConfig| c.check().unwrap_err().to_string();
     let mut bad = c.clone();
     bad.tuning.bins = vec![0];
-    assert!(bad.check().unwrap_err().to_string().contains("grid.bins"));
+    assert!(msg(&bad).starts_with("tuning.bins:"), "{}", msg(&bad));
     let mut bad = c.clone();
     bad.protocol.test.episodes = bad.protocol.stride + 1;
-    let msg = bad.check().unwrap_err().to_string();
     assert!(
-        msg.contains("test.episodes") && msg.contains("stride"),
-        "{msg}"
+        msg(&bad).starts_with("protocol.test.episodes:") && msg(&bad).contains("stride"),
+        "{}",
+        msg(&bad)
     );
     let mut bad = c.clone();
     bad.test.ah = vec![2];
-    let msg = bad.check().unwrap_err().to_string();
-    assert!(msg.contains("test.ah value 2 has no tuning"), "{msg}");
+    assert!(
+        msg(&bad).starts_with("test.ah: value 2 has no tuning"),
+        "{}",
+        msg(&bad)
+    );
     let mut bad = c.clone();
     bad.test.eta = vec![-1.0];
-    assert!(bad.check().unwrap_err().to_string().contains("test.eta"));
+    assert!(msg(&bad).starts_with("test.eta:"), "{}", msg(&bad));
     let mut bad = c.clone();
     bad.demos.expert.exec_noise = -2.0;
-    let msg = bad.check().unwrap_err().to_string();
     assert!(
-        msg.contains("demos.expert") && msg.contains("exec_noise"),
-        "{msg}"
+        msg(&bad).starts_with("demos.expert:") && msg(&bad).contains("exec_noise"),
+        "{}",
+        msg(&bad)
+    );
+    let mut bad = c.clone();
+    bad.eval.rollout.temperature = 0.0;
+    assert!(
+        msg(&bad).starts_with("eval.rollout.temperature:"),
+        "{}",
+        msg(&bad)
+    );
+    let mut bad = c.clone();
+    bad.eval.rollout.noise.scheme = crate::rollouts::noise::NoiseScheme::Official { window: 0 };
+    assert!(
+        msg(&bad).starts_with("eval.rollout.noise.window:"),
+        "{}",
+        msg(&bad)
     );
 }
 
@@ -121,25 +151,23 @@ fn quick_trains_the_cpu_model_for_its_own_steps() {
     let p = ReproduceConfig::preset("paper").unwrap();
     assert!(p.protocol.test.seeds * p.protocol.test.episodes >= 600);
     assert!(p.protocol.tuning.seeds >= 3 && p.protocol.tuning.episodes >= 50);
-    assert_eq!(p.tuning_grid().configs(), {
-        let mut g = Grid::paper();
-        g.seeds = p.protocol.tuning.seeds;
-        g.configs()
-    });
+    assert_eq!(p.tuning, TuningSpec::paper());
+    // 16 TV-BID configurations per noise level at both AH, 64 SW-BID at AH = 1.
+    assert_eq!(p.tuning.configs().len(), 3 * (16 + 64) + 3 * 16);
 }
 
 #[test]
 fn rollouts_start_from_the_stage_start_states() {
-    let c = ReproduceConfig::preset("smoke").unwrap();
-    let p = c.protocol().unwrap();
+    let c = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
     let u = c.tuning_units()[0];
     assert!(Family::TvBid.contains(&u.config.selector));
-    let r = c.rollout_for(&p, Stage::Tuning, &u).unwrap();
-    assert_eq!(r.env_seed_start, 200_000 + u.seed * 200);
+    let r = c.run_for(Stage::Tuning, &u).unwrap();
+    assert_eq!(r.rollout().env_seed_start, 200_000 + u.seed * 200);
     let mut v = c.test_units(None)[1];
-    let r = c.rollout_for(&p, Stage::Test, &v).unwrap();
+    let r = c.run_for(Stage::Test, &v).unwrap();
+    let r = r.rollout();
     assert_eq!((r.ah, r.noise.level), (v.config.ah, v.config.noise));
     assert_eq!(r.env_seed_start, 100_000 + v.seed * 200);
     v.seed = 9;
-    assert!(c.rollout_for(&p, Stage::Test, &v).is_err());
+    assert!(c.run_for(Stage::Test, &v).is_err());
 }

@@ -5,8 +5,9 @@
 
 use std::time::Duration;
 
-use super::{Job, JobFolder, ValidSlurmParams, parse_index_list, sbatch_args};
 use crate::error::{EvalError, Result};
+use crate::reproduce::slurm::scripts::{Job, JobFolder, sbatch_args};
+use crate::reproduce::slurm::{ValidSlurmParams, parse_index_list};
 
 /// What a command printed.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -314,7 +315,7 @@ pub fn final_records(r: &mut dyn Runner, job: &JobId) -> Result<Vec<JobRecord>> 
 
 /// How a watched submission ended.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Outcome {
+pub struct WatchOutcome {
     /// The prepare job's records (empty if not submitted or forgotten).
     pub prepare: Vec<JobRecord>,
     /// The shards' records, one per array task.
@@ -323,7 +324,7 @@ pub struct Outcome {
     pub merge: Vec<JobRecord>,
 }
 
-impl Outcome {
+impl WatchOutcome {
     /// Whether the merge job completed (it runs only if every shard did).
     pub fn success(&self) -> bool {
         !self.merge.is_empty() && self.merge.iter().all(JobRecord::completed)
@@ -362,7 +363,7 @@ pub fn wait(
     interval: Duration,
     sleep: &mut dyn FnMut(Duration),
     on_poll: &mut dyn FnMut(&[QueueEntry]),
-) -> Result<Outcome> {
+) -> Result<WatchOutcome> {
     let jobs = sub.all();
     let mut failures = 0;
     loop {
@@ -387,7 +388,7 @@ pub fn wait(
         Some(j) => final_records(r, j),
         None => Ok(vec![]),
     };
-    Ok(Outcome {
+    Ok(WatchOutcome {
         prepare: records(r, sub.prepare.as_ref())?,
         shards: records(r, Some(&sub.shards))?,
         merge: records(r, Some(&sub.merge))?,

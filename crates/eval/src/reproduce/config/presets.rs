@@ -1,0 +1,176 @@
+//! The built-in presets: `quick` (the default), `paper` and `smoke`. The same configurations are
+//! files in the repository's `configs/` folder (a test keeps them equal), so a variant is a copied and
+//! edited file run with `--config`.
+
+use crate::error::{EvalError, Result};
+use crate::protocol::claims::PAPER_TV_BID;
+use crate::protocol::paper::NOISE_LEVELS;
+use crate::protocol::stages::{ProtocolParams, StageParams};
+use crate::reproduce::config::{
+    DemosSpec, EvalSpec, ReportSpec, ReproduceConfig, TestSpec, TuningSpec,
+};
+use crate::rollouts::rollout::RolloutParams;
+use crate::rollouts::spec::SelectorSpec;
+
+/// The presets' names, the default first.
+pub const PRESETS: [&str; 3] = ["quick", "paper", "smoke"];
+
+/// Training steps (phase 1, phase 2) of `quick`: the `cpu` recipe's full phase 1 (the codebook; ≈ 1 min,
+/// and fewer steps cost closed-loop success: 1000 steps gave 16 % vanilla) and a shorter phase 2 (its
+/// cosine schedule ends with it), sized to the preset's 15-minute budget on 2 cores.
+pub const QUICK_TRAIN_STEPS: (usize, usize) = (3000, 8000);
+
+/// The finer noise axis of the success-vs-η figure (`paper`).
+const ETA_AXIS: [f64; 6] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5];
+
+impl ReproduceConfig {
+    /// The built-in preset `name` (one of [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "quick" => Ok(quick()),
+            "paper" => Ok(paper()),
+            "smoke" => Ok(smoke()),
+            other => Err(EvalError::invalid(
+                "preset",
+                format!(
+                    "unknown preset {other:?}: expected one of {}",
+                    PRESETS.join(", ")
+                ),
+            )),
+        }
+    }
+}
+
+/// The expert of every preset: defaults plus 4 px of execution noise (recorded actions stay clean),
+/// which raised the `cpu` VQ-BeT's vanilla success from 60 % to 82 % (crates/vqbet/README.md).
+fn demo_expert() -> pusht_sim::expert::ExpertParams {
+    pusht_sim::expert::ExpertParams {
+        exec_noise: 4.0,
+        ..Default::default()
+    }
+}
+
+/// Table 1's fixed rows: the baselines, the paper's fixed TV-BID, and the two baselines the paper
+/// omits (temporal ensembling runs at AH = 1 only).
+fn table1_rows() -> Vec<SelectorSpec> {
+    vec![
+        SelectorSpec::Random,
+        SelectorSpec::Coherence,
+        SelectorSpec::Contrast,
+        SelectorSpec::Bid,
+        SelectorSpec::BidReference,
+        PAPER_TV_BID,
+        SelectorSpec::TemporalEnsemble,
+        SelectorSpec::Ema,
+    ]
+}
+
+/// The default: 200 demonstrations, the `cpu` VQ-BeT ([`QUICK_TRAIN_STEPS`]), a small tuning grid on
+/// 3 × 20 tuning episodes, every row on 3 × 100 test episodes at the paper's noise levels.
+fn quick() -> ReproduceConfig {
+    let mut train = vqbet::Params::cpu();
+    (train.phase1.steps, train.phase2.steps) = QUICK_TRAIN_STEPS;
+    let mut protocol = ProtocolParams::default();
+    protocol.tuning.episodes = 20;
+    protocol.test.episodes = 100;
+    ReproduceConfig {
+        preset: "quick".into(),
+        demos: DemosSpec {
+            episodes: 200,
+            seed_start: 0,
+            expert: demo_expert(),
+        },
+        train,
+        protocol,
+        eval: EvalSpec {
+            block: 10,
+            rollout: RolloutParams::default(),
+            selector: bid::Params::default(),
+        },
+        tuning: TuningSpec {
+            ah: vec![1, 3],
+            noise: NOISE_LEVELS.to_vec(),
+            s: vec![1.0, 3.0],
+            bins: vec![8, 12],
+            window: vec![2, 4],
+        },
+        test: TestSpec {
+            ah: vec![1, 3],
+            noise: NOISE_LEVELS.to_vec(),
+            tuned: true,
+            eta: NOISE_LEVELS.to_vec(),
+            rows: table1_rows(),
+            eta_rows: vec![
+                SelectorSpec::Random,
+                SelectorSpec::Bid,
+                SelectorSpec::BidReference,
+            ],
+        },
+        report: ReportSpec {
+            bins: 12,
+            bootstrap: 1000,
+            paired_bootstrap: 5000,
+            gifs: 2,
+            meaningful: true,
+        },
+    }
+}
+
+/// The paper's protocol at full size: the whole §4.3 grid on 3 × 50 tuning episodes, every row on
+/// 3 × 200 test episodes, the `cpu` VQ-BeT's full schedule, the finer η axis.
+fn paper() -> ReproduceConfig {
+    let mut c = quick();
+    c.preset = "paper".into();
+    c.train = vqbet::Params::cpu();
+    c.protocol = ProtocolParams::default();
+    c.tuning = TuningSpec::paper();
+    c.test.eta = ETA_AXIS.to_vec();
+    c.report.bootstrap = 2000;
+    c.report.paired_bootstrap = 10_000;
+    c
+}
+
+/// The tests' and the SLURM self-test's tiny preset (seconds; numbers not meaningful): a few
+/// demonstrations, 40 + 40 training steps of the tiny model, 2 seeds × 2 episodes of 30 steps.
+fn smoke() -> ReproduceConfig {
+    let mut c = quick();
+    c.preset = "smoke".into();
+    c.demos.episodes = 6;
+    c.train = vqbet::Params::tiny();
+    c.train.phase1.steps = 40;
+    c.train.phase2.steps = 40;
+    let stage = |base| StageParams {
+        base,
+        seeds: 2,
+        episodes: 2,
+    };
+    c.protocol = ProtocolParams {
+        stride: 200,
+        tuning: stage(200_000),
+        test: stage(100_000),
+    };
+    c.eval.block = 2;
+    c.eval.rollout = RolloutParams {
+        n_samples: 4,
+        n_weak: 4,
+        max_steps: 30,
+        ..RolloutParams::default()
+    };
+    c.tuning = TuningSpec {
+        ah: vec![1, 3],
+        noise: vec![0.0, 1.0],
+        s: vec![1.0, 5.0],
+        bins: vec![12],
+        window: vec![2],
+    };
+    c.test.noise = vec![0.0, 1.0];
+    c.test.eta = vec![0.0, 0.5, 1.0];
+    c.report = ReportSpec {
+        bins: 12,
+        bootstrap: 100,
+        paired_bootstrap: 200,
+        gifs: 1,
+        meaningful: false,
+    };
+    c
+}
