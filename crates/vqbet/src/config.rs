@@ -395,16 +395,11 @@ impl Params {
         toml::to_string(self).expect("Params serialise to TOML")
     }
 
-    /// Validates every field; see the module docs.
-    pub fn check(self) -> Result<ValidConfig> {
-        crate::config_check::check(&self)?;
-        Ok(ValidConfig(self))
-    }
 }
 
 /// Parameters that passed [`Params::check`]; the only form the model and trainer accept.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ValidConfig(Params);
+pub struct ValidConfig(pub(crate) Params);
 
 impl std::ops::Deref for ValidConfig {
     type Target = Params;

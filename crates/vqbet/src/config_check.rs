@@ -1,6 +1,6 @@
 //! Validation of [`Params`]: one error per field, naming it (linfa's `Params -> check() -> ValidParams`).
 
-use crate::config::{Params, ScheduleKind};
+use crate::config::{Params, ScheduleKind, ValidConfig};
 use crate::error::{Error, Result};
 use crate::layers::attention::MAX_TOKENS;
 
@@ -69,8 +69,16 @@ fn optimiser(prefix: &str, lr: f64, betas: [f64; 2], eps: f64, wd: f64) -> Resul
     )
 }
 
+impl Params {
+    /// Validates every field; see the module docs of [`crate::config`].
+    pub fn check(self) -> Result<ValidConfig> {
+        check_fields(&self)?;
+        Ok(ValidConfig(self))
+    }
+}
+
 /// Checks every field of `p`.
-pub(crate) fn check(p: &Params) -> Result<()> {
+fn check_fields(p: &Params) -> Result<()> {
     let d = &p.data;
     positive("data.obs_window", d.obs_window)?;
     positive("data.chunk_len", d.chunk_len)?;

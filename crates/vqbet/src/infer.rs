@@ -18,7 +18,7 @@ use crate::layers::relu::relu_forward;
 use crate::layers::{LayerNorm, Linear, Mlp};
 use crate::rowkernel::linear_rows;
 use crate::tensor::ensure_len;
-use pulp::{Arch, Simd, WithSimd};
+use pulp::{Simd, WithSimd};
 
 /// Scratch of [`gpt_last_tokens`] and [`mlp_forward`]; grows to the largest batch seen, then reused.
 #[derive(Clone, Debug, Default)]
@@ -79,7 +79,7 @@ fn layer_norm(ln: &LayerNorm, p: &[f32], x: &[f32], y: &mut [f32], c: &mut Scr<'
             ln.forward(p, x, y, xhat, rstd, rows);
         }
     }
-    Arch::new().dispatch(Op {
+    crate::simd::arch().dispatch(Op {
         ln,
         p,
         x: &x[..rows * d],
@@ -115,7 +115,7 @@ fn attention(
             a.core_forward(qkv, y, probs, None, seqs, t);
         }
     }
-    Arch::new().dispatch(Op(attn, qkv, y, probs, seqs, t));
+    crate::simd::arch().dispatch(Op(attn, qkv, y, probs, seqs, t));
 }
 
 struct Scr<'a> {
@@ -240,7 +240,7 @@ pub fn gelu_fast(x: &[f32], y: &mut [f32]) {
         }
     }
     assert_eq!(x.len(), y.len());
-    Arch::new().dispatch(Op(x, y));
+    crate::simd::arch().dispatch(Op(x, y));
 }
 
 #[cfg(test)]

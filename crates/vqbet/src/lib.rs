@@ -50,6 +50,7 @@ pub mod rng;
 pub mod rowkernel;
 pub mod rvq;
 pub mod schedule;
+pub mod simd;
 pub mod synthetic;
 pub mod tensor;
 pub mod train;

@@ -10,9 +10,9 @@
 //! The kernel is register-blocked for speed: [`ROWS`] rows x 2 SIMD vectors of columns accumulate in
 //! registers while the `W` panel of those columns (`din x 16` floats with AVX2) stays in L1 (one or
 //! two rows: 4 vectors, for more independent FMA chains). Runtime
-//! SIMD dispatch is [`pulp`]'s (AVX-512, else AVX2 + FMA, else scalar).
+//! SIMD dispatch is [`pulp`]'s (AVX-512, else AVX2 + FMA, else scalar; [`crate::simd`] can pin a level).
 
-use pulp::{Arch, Simd, WithSimd};
+use pulp::{Simd, WithSimd};
 
 /// Rows accumulated together (x 2 vectors: 12 of the 16 AVX2 registers hold accumulators; x 4 with
 /// AVX-512's 32).
@@ -39,7 +39,7 @@ pub fn linear_rows(
     if rows == 0 || dout == 0 {
         return;
     }
-    Arch::new().dispatch(Op {
+    crate::simd::arch().dispatch(Op {
         x,
         w,
         b,

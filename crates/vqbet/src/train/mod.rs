@@ -32,6 +32,8 @@ use crate::config::{Params, ValidConfig};
 use crate::data::{Demonstrations, Prepared};
 use crate::error::{Error, Result};
 use crate::model::VqBet;
+use crate::vqvae::VqVae;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// How to run (default: one thread per core, no resume).
@@ -359,3 +361,40 @@ impl Rate {
         1.0 / self.ema
     }
 }
+
+/// Sums the shard gradients in shard order into `out` (parallel over parameter chunks).
+pub(crate) fn reduce_grads<'a>(
+    out: &mut [f32],
+    n_parts: usize,
+    part: impl Fn(usize) -> &'a [f32] + Sync,
+) {
+    out.par_chunks_mut(1 << 14).enumerate().for_each(|(ci, o)| {
+        let (lo, len) = (ci << 14, o.len());
+        o.copy_from_slice(&part(0)[lo..lo + len]);
+        for s in 1..n_parts {
+            for (a, &b) in o.iter_mut().zip(&part(s)[lo..lo + len]) {
+                *a += b;
+            }
+        }
+    });
+}
+
+/// Codes of the chunk of every step `[steps, G]` under the (frozen) quantiser.
+pub(crate) fn all_codes(vq: &VqVae<f32>, prep: &Prepared) -> Vec<u16> {
+    let cd = prep.chunk_dim;
+    let n = prep.chunks.len() / cd;
+    let g_n = vq.rvq.layers;
+    let block = 1024;
+    let mut out = vec![0u16; n * g_n];
+    out.par_chunks_mut(block * g_n)
+        .enumerate()
+        .for_each(|(b, o)| {
+            let lo = b * block;
+            let rows = o.len() / g_n;
+            let mut c = vq.cache(rows);
+            vq.encode_codes(&prep.chunks[lo * cd..(lo + rows) * cd], rows, &mut c);
+            o.copy_from_slice(&c.codes[..rows * g_n]);
+        });
+    out
+}
+

@@ -1,7 +1,7 @@
 //! Phase-1 loop: residual VQ-VAE on the training chunks (Adam with L2 weight decay, EMA codebooks).
 
 use super::runlog::LogRow;
-use super::{Ctx, PhaseEnd, Rate, TrainEvent, spaced};
+use super::{Ctx, PhaseEnd, Rate, TrainEvent, reduce_grads, spaced};
 use crate::checkpoint::TrainState;
 use crate::data::EpochSampler;
 use crate::error::{Error, Result};
@@ -19,23 +19,6 @@ struct Worker {
     stats: EmaStats<f32>,
     chunks: Vec<f32>,
     sums: Phase1Sums,
-}
-
-/// Sums the shard gradients in shard order into `out` (parallel over parameter chunks).
-pub(crate) fn reduce_grads<'a>(
-    out: &mut [f32],
-    n_parts: usize,
-    part: impl Fn(usize) -> &'a [f32] + Sync,
-) {
-    out.par_chunks_mut(1 << 14).enumerate().for_each(|(ci, o)| {
-        let (lo, len) = (ci << 14, o.len());
-        o.copy_from_slice(&part(0)[lo..lo + len]);
-        for s in 1..n_parts {
-            for (a, &b) in o.iter_mut().zip(&part(s)[lo..lo + len]) {
-                *a += b;
-            }
-        }
-    });
 }
 
 fn validate(vq: &VqVae<f32>, ctx: &Ctx<'_>, workers: &mut [Worker]) -> Option<Phase1Sums> {
@@ -209,7 +192,7 @@ pub(super) fn run(
 
 /// Reports how many codes (and code tuples) the trained quantiser uses on the training chunks.
 fn report_usage(ctx: &mut Ctx<'_>, vq: &VqVae<f32>) {
-    let codes = super::phase2::all_codes(vq, ctx.prep);
+    let codes = super::all_codes(vq, ctx.prep);
     let (g_n, c_n) = (vq.rvq.layers, vq.rvq.codes);
     let mut used = vec![vec![false; c_n]; g_n];
     let mut tuples = std::collections::HashSet::new();

@@ -1,9 +1,8 @@
 //! Phase-2 loop: GPT + heads on the training windows with the VQ-VAE frozen (AdamW, decoupled decay on
 //! matrices, optional clipping, warm-up + cosine), validation, periodic and weak checkpoints.
 
-use super::phase1::reduce_grads;
 use super::runlog::LogRow;
-use super::{CheckpointKind, Ctx, PhaseEnd, Rate, TrainEvent, spaced};
+use super::{CheckpointKind, Ctx, PhaseEnd, Rate, TrainEvent, all_codes, reduce_grads, spaced};
 use crate::checkpoint::{self, TrainState};
 use crate::config::{OBS_DIM, ValidConfig};
 use crate::data::{EpochSampler, Prepared, Windows};
@@ -14,27 +13,7 @@ use crate::optim::{Adam, WeightDecay, clip_grad_norm};
 use crate::prior::{PriorCache, ShardInputs};
 use crate::rng::{Purpose, stream};
 use crate::schedule::lr_at;
-use crate::vqvae::VqVae;
 use rayon::prelude::*;
-
-/// Codes of the chunk of every step `[steps, G]` under the (frozen) quantiser.
-pub(crate) fn all_codes(vq: &VqVae<f32>, prep: &Prepared) -> Vec<u16> {
-    let cd = prep.chunk_dim;
-    let n = prep.chunks.len() / cd;
-    let g_n = vq.rvq.layers;
-    let block = 1024;
-    let mut out = vec![0u16; n * g_n];
-    out.par_chunks_mut(block * g_n)
-        .enumerate()
-        .for_each(|(b, o)| {
-            let lo = b * block;
-            let rows = o.len() / g_n;
-            let mut c = vq.cache(rows);
-            vq.encode_codes(&prep.chunks[lo * cd..(lo + rows) * cd], rows, &mut c);
-            o.copy_from_slice(&c.codes[..rows * g_n]);
-        });
-    out
-}
 
 /// Per-shard buffers.
 struct Worker {
