@@ -1,6 +1,7 @@
 //! PNG and animated-GIF encoding of rendered frames.
 
-use super::{Frame, PALETTE, Scene, raster_indexed};
+use super::crisp::raster_indexed;
+use super::{Frame, PALETTE, Scene};
 use crate::error::{Result, SimError};
 
 /// Encodes a frame as PNG bytes (RGB, 8 bits per channel).
