@@ -58,6 +58,22 @@ pub(crate) fn fill_polygon<T: Target>(t: &mut T, pts: &[[i32; 2]], colour: u8) {
         hline(t, minx, miny, maxx, colour);
         return;
     }
+    // The non-horizontal edges, from their upper end (x1, y1) to their lower end (x2, y2).
+    let mut edges = [[0.0f64; 4]; 8];
+    let mut n_edges = 0;
+    for i in 0..n {
+        let prev = if i == 0 { n - 1 } else { i - 1 };
+        let (p, q) = (pts[prev], pts[i]);
+        let (a, b) = match p[1].cmp(&q[1]) {
+            std::cmp::Ordering::Less => (p, q),
+            std::cmp::Ordering::Greater => (q, p),
+            std::cmp::Ordering::Equal => continue,
+        };
+        edges[n_edges] = [a[0], a[1], b[0], b[1]].map(f64::from);
+        n_edges += 1;
+    }
+    let edges = &edges[..n_edges];
+    let bottom = f64::from(maxy);
     let mut xs = [0i32; 8];
     for y in miny.max(0)..=maxy.min(SIDE - 1) {
         if !t.wants_row(y) {
@@ -65,17 +81,8 @@ pub(crate) fn fill_polygon<T: Target>(t: &mut T, pts: &[[i32; 2]], colour: u8) {
         }
         let yf = f64::from(y);
         let mut k = 0;
-        for i in 0..n {
-            let prev = if i == 0 { n - 1 } else { i - 1 };
-            let (p, q) = (pts[prev], pts[i]);
-            // Edge from its upper end (x1, y1) to its lower end (x2, y2); horizontal edges skipped.
-            let ((x1, y1), (x2, y2)) = match p[1].cmp(&q[1]) {
-                std::cmp::Ordering::Less => ((p[0], p[1]), (q[0], q[1])),
-                std::cmp::Ordering::Greater => ((q[0], q[1]), (p[0], p[1])),
-                std::cmp::Ordering::Equal => continue,
-            };
-            let (x1, y1, x2, y2) = (f64::from(x1), f64::from(y1), f64::from(x2), f64::from(y2));
-            if (yf >= y1 && yf < y2) || (y == maxy && y2 == f64::from(maxy)) {
+        for &[x1, y1, x2, y2] in edges {
+            if (yf >= y1 && yf < y2) || (y == maxy && y2 == bottom) {
                 // C's `(int)` truncates toward zero.
                 xs[k] = ((yf - y1) * (x2 - x1) / (y2 - y1) + x1) as i32;
                 k += 1;

@@ -50,28 +50,54 @@ impl Axis {
     }
 }
 
-/// The precomputed tables of a 512 × 512 → `width × height` resize and its two row buffers.
+/// The precomputed tables of a 512 × 512 → `width × height` resize.
 #[derive(Clone, Debug)]
 pub(crate) struct Resize {
     pub width: usize,
     pub height: usize,
     x: Axis,
     y: Axis,
-    /// Row-resized source rows `[2][width·3]` and the source row each holds.
-    hrows: Vec<i32>,
-    tags: [usize; 2],
+    /// Per output column, which weight sum `a0 + a1` (2047, 2048, 2049) it has.
+    class: Vec<u8>,
+    /// The class of every column, when they all have the same (the usual case).
+    one_class: Option<u8>,
+    /// `last[x]`: one past the last output column whose right source column is ≤ `x`.
+    last: Vec<u16>,
 }
+
+/// The weight sums a pair of rounded weights can have.
+const SUMS: [i32; 3] = [2047, 2048, 2049];
 
 impl Resize {
     /// Tables for a `width × height` output (both ≥ 1).
     pub(crate) fn new(width: usize, height: usize) -> Self {
+        let x = Axis::new(width, true);
+        let class: Vec<u8> = x
+            .taps
+            .iter()
+            .map(|&(_, _, a0, a1)| {
+                SUMS.iter()
+                    .position(|&s| s == a0 + a1)
+                    .expect("rounded weights sum to 2048 ± 1") as u8
+            })
+            .collect();
+        let one_class = class.iter().all(|&c| c == class[0]).then_some(class[0]);
+        let mut last = vec![0u16; SRC];
+        let mut d = 0;
+        for (xs, l) in last.iter_mut().enumerate() {
+            while d < width && x.taps[d].1 as usize <= xs {
+                d += 1;
+            }
+            *l = d as u16;
+        }
         Self {
             width,
             height,
-            x: Axis::new(width, true),
+            x,
             y: Axis::new(height, false),
-            hrows: vec![0; 2 * width * 3],
-            tags: [usize::MAX; 2],
+            class,
+            one_class,
+            last,
         }
     }
 
@@ -86,72 +112,98 @@ impl Resize {
     }
 
     /// Resizes `canvas` into `out` (`height × width × 3`, RGB).
-    pub(crate) fn run(&mut self, canvas: &Canvas, out: &mut [u8]) {
+    ///
+    /// Where the four source pixels of a run of output pixels all have one palette colour (most of
+    /// the frame), the result depends only on that colour, the row's weights and the column's
+    /// weight sum: such runs are found on the source rows and filled from a per-row table; the
+    /// other pixels get the full formula.
+    pub(crate) fn run(&self, canvas: &Canvas, out: &mut [u8]) {
         let row_len = self.width * 3;
         debug_assert_eq!(out.len(), self.height * row_len);
-        self.tags = [usize::MAX; 2];
+        let colours = canvas.colours();
+        let n_pal = PALETTE_LEN.min(colours.len());
+        let mut uniform = [[[0u8; 3]; 3]; PALETTE_LEN];
         for (dy, dst) in out.chunks_exact_mut(row_len).enumerate() {
             let (r0, r1, b0, b1) = self.y.taps[dy];
-            let (s0, s1) = self.hrows_for(canvas, r0 as usize, r1 as usize);
-            let (lo, hi) = self.hrows.split_at(row_len);
-            let (h0, h1) = match (s0, s1) {
-                (0, 1) => (lo, hi),
-                (1, 0) => (hi, lo),
-                (0, 0) => (lo, lo),
-                _ => (hi, hi),
+            let top = canvas
+                .row(r0 as usize)
+                .expect("the canvas keeps every row the resize reads");
+            let bot = canvas
+                .row(r1 as usize)
+                .expect("the canvas keeps every row the resize reads");
+            let vert = |s0: i32, s1: i32| -> u8 {
+                let v = (((s0 >> 4) * b0) >> 16) + (((s1 >> 4) * b1) >> 16);
+                ((v + 2) >> 2).clamp(0, 255) as u8
             };
-            for ((d, &a), &b) in dst.iter_mut().zip(h0).zip(h1) {
-                let v = (((a >> 4) * b0) >> 16) + (((b >> 4) * b1) >> 16);
-                *d = ((v + 2) >> 2).clamp(0, 255) as u8;
-            }
-        }
-    }
-
-    /// The buffer slots holding source rows `r0` and `r1` resized horizontally, computing the
-    /// missing ones (consecutive output rows share rows when enlarging).
-    fn hrows_for(&mut self, canvas: &Canvas, r0: usize, r1: usize) -> (usize, usize) {
-        let find = |tags: &[usize; 2], r: usize| tags.iter().position(|&t| t == r);
-        let s0 = match find(&self.tags, r0) {
-            Some(s) => s,
-            None => {
-                let s = if self.tags[0] == r1 { 1 } else { 0 };
-                self.hrow(canvas, s, r0);
-                s
-            }
-        };
-        let s1 = match find(&self.tags, r1) {
-            Some(s) => s,
-            None => {
-                self.hrow(canvas, 1 - s0, r1);
-                1 - s0
-            }
-        };
-        (s0, s1)
-    }
-
-    /// Resizes source row `r` horizontally into buffer slot `s`.
-    fn hrow(&mut self, canvas: &Canvas, s: usize, r: usize) {
-        self.tags[s] = r;
-        let row_len = self.width * 3;
-        let dst = &mut self.hrows[s * row_len..(s + 1) * row_len];
-        let src = canvas
-            .row(r)
-            .expect("the canvas keeps every row the resize reads");
-        let colours = canvas.colours();
-        for (d, &(x0, x1, a0, a1)) in dst.chunks_exact_mut(3).zip(&self.x.taps) {
-            let (i0, i1) = (src[x0 as usize], src[x1 as usize]);
-            let c0 = colours[i0 as usize];
-            if i0 == i1 {
-                let a = a0 + a1;
-                for k in 0..3 {
-                    d[k] = i32::from(c0[k]) * a;
+            for (c, u) in colours[..n_pal].iter().zip(uniform.iter_mut()) {
+                for (cls, sum) in SUMS.iter().enumerate() {
+                    if self.one_class.is_some_and(|one| one as usize != cls) {
+                        continue;
+                    }
+                    for k in 0..3 {
+                        let s = i32::from(c[k]) * sum;
+                        u[cls][k] = vert(s, s);
+                    }
                 }
-            } else {
-                let c1 = colours[i1 as usize];
-                for k in 0..3 {
-                    d[k] = i32::from(c0[k]) * a0 + i32::from(c1[k]) * a1;
+            }
+            let mut dx = 0;
+            while dx < self.width {
+                let (x0, x1, a0, a1) = self.x.taps[dx];
+                let (x0, x1) = (x0 as usize, x1 as usize);
+                let (i00, i01, i10, i11) = (top[x0], top[x1], bot[x0], bot[x1]);
+                if i00 == i01 && i10 == i11 && i00 == i10 && (i00 as usize) < n_pal {
+                    // Every output column up to the end of this uniform source run.
+                    let end = (self.last[run_end(top, bot, x1, i00)] as usize).max(dx + 1);
+                    let u = &uniform[i00 as usize];
+                    let span = &mut dst[3 * dx..3 * end];
+                    match self.one_class {
+                        Some(cls) => {
+                            let rgb = u[cls as usize];
+                            for p in span.chunks_exact_mut(3) {
+                                p.copy_from_slice(&rgb);
+                            }
+                        }
+                        None => {
+                            for (p, &cls) in span.chunks_exact_mut(3).zip(&self.class[dx..end]) {
+                                p.copy_from_slice(&u[cls as usize]);
+                            }
+                        }
+                    }
+                    dx = end;
+                } else {
+                    let (c00, c01) = (colours[i00 as usize], colours[i01 as usize]);
+                    let (c10, c11) = (colours[i10 as usize], colours[i11 as usize]);
+                    let d = &mut dst[3 * dx..3 * dx + 3];
+                    for k in 0..3 {
+                        let s0 = i32::from(c00[k]) * a0 + i32::from(c01[k]) * a1;
+                        let s1 = i32::from(c10[k]) * a0 + i32::from(c11[k]) * a1;
+                        d[k] = vert(s0, s1);
+                    }
+                    dx += 1;
                 }
             }
         }
     }
 }
+
+/// The last column `e ≥ from` such that both rows hold `c` on `from..=e` (given they do at `from`),
+/// comparing 8 columns at a time.
+fn run_end(top: &[u8], bot: &[u8], from: usize, c: u8) -> usize {
+    let wide = u64::from_ne_bytes([c; 8]);
+    let mut x = from + 1;
+    while x + 8 <= SRC {
+        let t = u64::from_ne_bytes(top[x..x + 8].try_into().expect("8 bytes"));
+        let b = u64::from_ne_bytes(bot[x..x + 8].try_into().expect("8 bytes"));
+        if t != wide || b != wide {
+            break;
+        }
+        x += 8;
+    }
+    while x < SRC && top[x] == c && bot[x] == c {
+        x += 1;
+    }
+    x - 1
+}
+
+/// Entries of the fixed palette (indices above are antialiased blends).
+const PALETTE_LEN: usize = super::PALETTE.len();
