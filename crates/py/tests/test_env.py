@@ -91,7 +91,13 @@ def test_bad_actions_raise(bad, text):
 
 def test_bad_constructor_arguments_raise():
     with pytest.raises(ValueError, match="obs_type"):
-        tvbid.PushTEnv(obs_type="pixels")
+        tvbid.PushTEnv(obs_type="rgb")
+    with pytest.raises(ValueError, match="observation_width must be in 1..=4096, got 0"):
+        tvbid.PushTEnv(obs_type="pixels", observation_width=0)
+    with pytest.raises(ValueError, match="observation_height"):
+        tvbid.PushTVecEnv(2, obs_type="pixels_agent_pos", observation_height=5000)
+    with pytest.raises(ValueError, match="render width"):
+        tvbid.PushTEnv(render_size=0).render()
     with pytest.raises(ValueError, match="reset_sampler"):
         tvbid.PushTEnv(reset_sampler="uniform")
     with pytest.raises(ValueError, match="reset_to_state"):

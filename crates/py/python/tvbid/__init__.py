@@ -8,8 +8,8 @@ Selection (the Rust crates ``tvd`` and ``bid``)::
 
 Environment (the Rust crate ``pusht-sim``)::
 
-    env = gymnasium.make("tvbid/PushT-v0", obs_type="state")
-    venv = tvbid.PushTVecEnv(64, obs_type="state")
+    env = gymnasium.make("tvbid/PushT-v0", obs_type="state")      # or "pixels_agent_pos", ...
+    venv = tvbid.PushTVecEnv(64, obs_type="pixels_agent_pos")     # one (64, 96, 96, 3) array per step
 """
 
 import gymnasium as _gym

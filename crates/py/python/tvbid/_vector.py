@@ -6,7 +6,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from ._spaces import action_space, check_sampler, gym_pusht_reset_state, observation_space
+from ._spaces import action_space, check_sampler, gym_pusht_reset_state, observation_space, wrap_obs
 
 
 class PushTVecEnv(VectorEnv):
@@ -31,15 +31,21 @@ class PushTVecEnv(VectorEnv):
         render_mode=None,
         render_size=680,
         reset_sampler="gym-pusht",
+        observation_width=96,
+        observation_height=96,
     ):
         check_sampler(reset_sampler)
-        self._core = _core.VecPushTCore(int(num_envs), obs_type, int(max_episode_steps), int(threads))
+        self.observation_width = int(observation_width)
+        self.observation_height = int(observation_height)
+        self._core = _core.VecPushTCore(
+            int(num_envs), obs_type, int(max_episode_steps), int(threads), self.observation_width, self.observation_height
+        )
         self.num_envs = int(num_envs)
         self.obs_type = obs_type
         self.render_mode = render_mode
         self.render_size = int(render_size)
         self.reset_sampler = reset_sampler
-        self.single_observation_space = observation_space(obs_type)
+        self.single_observation_space = observation_space(obs_type, self.observation_width, self.observation_height)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -49,9 +55,7 @@ class PushTVecEnv(VectorEnv):
         self._ones = np.ones(self.num_envs, dtype=bool)
 
     def _obs(self, raw):
-        if self.obs_type == "environment_state_agent_pos":
-            return {"environment_state": raw[0], "agent_pos": raw[1]}
-        return raw
+        return wrap_obs(self.obs_type, raw)
 
     def _sample(self, i):
         if self._rngs[i] is None:
