@@ -68,7 +68,7 @@ impl Canvas {
         &self.colours
     }
 
-    /// Draws `scene` (its action marker is not part of the canvas).
+    /// Draws `scene` (its action marker is not part of the canvas; a far object is not drawn).
     pub(crate) fn draw(&mut self, scene: &Scene) {
         let layers = Layers::get();
         self.colours.truncate(PALETTE.len());
@@ -78,17 +78,24 @@ impl Canvas {
                 row[x0 as usize..=x1 as usize].fill(c);
             }
         }
-        draw_block(self, &scene.block);
-        let a = [py_round(scene.agent[0]), py_round(scene.agent[1])];
-        pygame::fill_circle(self, a[0], a[1], py_round(AGENT_RADIUS), AGENT);
-        pygame::fill_circle(self, a[0], a[1], AGENT_INNER_RADIUS, AGENT_INNER);
+        if scene.block_near() {
+            draw_block(self, &scene.block);
+        }
+        if scene.agent_near() {
+            let a = [py_round(scene.agent[0]), py_round(scene.agent[1])];
+            pygame::fill_circle(self, a[0], a[1], py_round(AGENT_RADIUS), AGENT);
+            pygame::fill_circle(self, a[0], a[1], AGENT_INNER_RADIUS, AGENT_INNER);
+        }
         for (s, &y) in self.kept.iter().enumerate() {
             let row = &mut self.px[s * W..(s + 1) * W];
             for &(x0, x1, c) in layers.walls.row(y as usize) {
                 row[x0 as usize..=x1 as usize].fill(c);
             }
         }
-        let marks = contacts::marks(scene.agent, &scene.block);
+        if !scene.block_near() {
+            return; // No contacts far away.
+        }
+        let marks = contacts::marks(scene.agent, &scene.block, scene.agent_near());
         for &(a, b) in &marks.segs[..marks.len] {
             // pymunk_override's `draw_segment`: `aalines` between the pygame-rounded ends.
             let p = |v: [f64; 2]| [py_round(v[0]) as f32, py_round(v[1]) as f32];

@@ -83,8 +83,9 @@ fn scale(a: [f64; 2], s: f64) -> [f64; 2] {
     [a[0] * s, a[1] * s]
 }
 
-/// The collision marks of the agent at `agent` and the block at `block`.
-pub(crate) fn marks(agent: [f64; 2], block: &Pose) -> Marks {
+/// The collision marks of the agent at `agent` (left out unless `with_agent`) and the block at
+/// `block`.
+pub(crate) fn marks(agent: [f64; 2], block: &Pose, with_agent: bool) -> Marks {
     let (sin, cos) = block.angle.sin_cos();
     let f = Frame {
         cos,
@@ -95,8 +96,10 @@ pub(crate) fn marks(agent: [f64; 2], block: &Pose) -> Marks {
         segs: [([0.0; 2], [0.0; 2]); MAX_MARKS],
         len: 0,
     };
-    for k in 0..2 {
-        disk_polygon(agent, &f, k, &mut m);
+    if with_agent {
+        for k in 0..2 {
+            disk_polygon(agent, &f, k, &mut m);
+        }
     }
     let verts = POLY.map(|p| p.map(|v| f.point(v)));
     let normals = PLANE_N.map(|n| f.vect(n));
@@ -234,7 +237,7 @@ mod tests {
     fn marks_only_where_shapes_touch() {
         // Agent pressed 1 px into the bar's top edge, block far from the walls.
         let block = Pose::new(256.0, 300.0, 0.0);
-        let m = marks([256.0, 286.0], &block);
+        let m = marks([256.0, 286.0], &block, true);
         assert_eq!(m.len, 1);
         let (a, b) = m.segs[0];
         // From the agent's surface point 2 px back, to the bar's top edge 2 px in (n = +y).
@@ -242,9 +245,9 @@ mod tests {
             (a[1] - 299.0).abs() < 1e-9 && (b[1] - 302.0).abs() < 1e-9,
             "{a:?} {b:?}"
         );
-        assert_eq!(marks([100.0, 100.0], &block).len, 0);
+        assert_eq!(marks([100.0, 100.0], &block, true).len, 0);
         // The bar's left end pushed into the left wall: two contacts (the edge's two corners).
-        let m = marks([400.0, 400.0], &Pose::new(66.0, 200.0, 0.0));
+        let m = marks([400.0, 400.0], &Pose::new(66.0, 200.0, 0.0), true);
         assert_eq!(m.len, 2);
     }
 }

@@ -77,8 +77,9 @@ const MARKER: u8 = 7;
 const AGENT_INNER_RADIUS: i32 = 11;
 /// Largest side of a [`Renderer`] frame.
 pub const MAX_SIZE: u32 = 4096;
-/// Largest |coordinate| of a scene a [`Renderer`] accepts (world pixels; the world is 512 wide).
-pub const MAX_COORD: f64 = 1.0e5;
+/// Objects farther than this from the origin (world pixels; the canvas is 512 wide) are off the
+/// canvas and not drawn, which keeps pygame's integer arithmetic in range.
+pub const FAR: f64 = 1.0e5;
 
 /// What to draw: agent position, block pose and, optionally, the action (target) marker.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,7 +102,7 @@ impl Scene {
         }
     }
 
-    /// Checks that every number is finite and every coordinate within ±[`MAX_COORD`].
+    /// Checks that every number is finite.
     pub fn check(&self) -> Result<()> {
         let a = self.action.unwrap_or([0.0; 2]);
         let b = &self.block;
@@ -118,16 +119,18 @@ impl Scene {
             if !value.is_finite() {
                 return Err(SimError::NonFinite { what, index, value });
             }
-            // The angle may be any finite number; positions are bounded.
-            if !(what == "block" && index == 2) && value.abs() > MAX_COORD {
-                return Err(SimError::InvalidParam {
-                    name: "scene",
-                    value: format!("{what}[{index}] = {value}"),
-                    reason: "coordinates must be within ±1e5 world pixels",
-                });
-            }
         }
         Ok(())
+    }
+
+    /// Whether the agent is near enough to the canvas to be drawn (see [`FAR`]).
+    pub(crate) fn agent_near(&self) -> bool {
+        self.agent.iter().all(|v| v.abs() <= FAR)
+    }
+
+    /// Whether the block is near enough to the canvas to be drawn (see [`FAR`]).
+    pub(crate) fn block_near(&self) -> bool {
+        self.block.x.abs() <= FAR && self.block.y.abs() <= FAR
     }
 }
 
@@ -215,7 +218,7 @@ impl Renderer {
 }
 
 /// gym-pusht's image of `scene` at `size × size` (see [`Renderer`]; `size` is clamped to
-/// `1..=`[`MAX_SIZE`]). A scene [`Scene::check`] rejects gives a white frame. For repeated frames,
+/// `1..=`[`MAX_SIZE`]). A non-finite scene ([`Scene::check`]) gives a white frame. For repeated frames,
 /// keep a [`Renderer`].
 pub fn render_observation(scene: &Scene, size: u32) -> Frame {
     let size = size.clamp(1, MAX_SIZE);
@@ -296,11 +299,18 @@ mod tests {
             ..scene
         };
         assert!(matches!(r.render(&bad), Err(SimError::NonFinite { .. })));
+        // Far-away objects are off the canvas: only the goal and the walls remain.
         let far = Scene {
+            agent: [-3e9, 1e300],
             block: Pose::new(1e9, 0.0, 0.0),
-            ..scene
+            action: Some([1e12, -1e12]),
         };
-        assert!(matches!(r.render(&far), Err(SimError::InvalidParam { .. })));
+        let empty = Scene {
+            agent: [-100.0, -100.0],
+            block: Pose::new(-500.0, -500.0, 0.0),
+            action: None,
+        };
+        assert_eq!(r.render(&far).unwrap(), r.render(&empty).unwrap());
         assert!(Renderer::new(0, 96).is_err() && Renderer::new(96, 5000).is_err());
         assert_eq!(render_observation(&bad, 8).rgb, vec![255; 8 * 8 * 3]);
     }
