@@ -48,12 +48,24 @@ fn planning_primitives(c: &mut Criterion) {
 
 #[cfg(feature = "render")]
 fn rendering(c: &mut Criterion) {
-    use pusht_sim::render::{Scene, render, render_observation};
+    use pusht_sim::render::{Renderer, Scene, render, render_observation};
     let scene = Scene::from_state(&[256.0, 400.0, 300.0, 250.0, 0.7], Some([250.0, 390.0]));
     c.bench_function("render_96", |b| b.iter(|| render(black_box(&scene), 96)));
     c.bench_function("render_observation_96", |b| {
         b.iter(|| render_observation(black_box(&scene), 96))
     });
+    // gym-pusht's images with a kept renderer: the 96 x 96 observation (no cross) and render()'s 680.
+    let obs = Scene {
+        action: None,
+        ..scene
+    };
+    for (size, s) in [(96, obs), (680, scene)] {
+        let mut r = Renderer::new(size, size).expect("valid size");
+        let mut buf = vec![0u8; r.frame_len()];
+        c.bench_function(&format!("renderer_into_{size}"), |b| {
+            b.iter(|| r.render_into(black_box(&s), &mut buf).expect("finite scene"))
+        });
+    }
 }
 
 #[cfg(not(feature = "render"))]
