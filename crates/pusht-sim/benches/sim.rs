@@ -63,7 +63,10 @@ fn rendering(c: &mut Criterion) {
         let mut r = Renderer::new(size, size).expect("valid size");
         let mut buf = vec![0u8; r.frame_len()];
         c.bench_function(&format!("renderer_into_{size}"), |b| {
-            b.iter(|| r.render_into(black_box(&s), &mut buf).expect("finite scene"))
+            b.iter(|| {
+                r.render_into(black_box(&s), &mut buf)
+                    .expect("finite scene")
+            })
         });
     }
 }
