@@ -17,7 +17,8 @@
 //!   rasterisation rules on the 512 canvas, the contact marks, OpenCV's fixed-point bilinear resize
 //!   and `drawMarker` cross — identical frames for identical states (the Python suite and
 //!   `tests/render_reference.rs` measure it). It draws only the canvas rows the resize reads and
-//!   reuses its buffers: a 96 × 96 frame costs a few tens of µs, a 680 × 680 one about a ms.
+//!   reuses its buffers: a 96 × 96 frame costs ≈ 40 µs, a 680 × 680 one ≈ 0.5 ms (the crate README
+//!   has the figures; gym-pusht: 2 ms and 5 ms).
 //! * [`render`] rasterises at any size directly (one sample at each pixel centre, colours exactly
 //!   from the palette, no contact marks): crisp frames for viewing and GIFs ([`encode_gif`]).
 //!
