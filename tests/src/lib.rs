@@ -4,6 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod imports;
+pub mod lines;
+
 /// Every file below `root`, skipping `target/` and hidden folders, as sorted paths relative to `root`.
 pub fn walk_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
@@ -135,3 +138,62 @@ pub fn outside_path_references(root: &Path) -> std::io::Result<Vec<OutsidePath>>
     }
     Ok(found)
 }
+
+/// Every hygiene problem of the workspace at `root`, one line each (what `cargo xtask tidy` prints):
+/// missing module docs, paths outside the repository, import circles, `eval` parts that use a later
+/// part, files past [`lines::MAX_LINES`], issue citations.
+pub fn problems(root: &Path) -> std::io::Result<Vec<String>> {
+    let mut out = Vec::new();
+    for p in files_without_module_doc(root)? {
+        out.push(format!("missing `//!` first line: {}", p.display()));
+    }
+    for f in outside_path_references(root)? {
+        out.push(format!(
+            "path outside the repository: {}:{}: {}",
+            f.file.display(),
+            f.line,
+            f.found
+        ));
+    }
+    for c in CRATES {
+        let g = imports::module_graph(&root.join(c).join("src"))?;
+        for circle in g.circles() {
+            let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
+            out.push(format!("import circle in {c}: {}", names.join(" <-> ")));
+        }
+        if c == "crates/eval" {
+            for (a, b) in g.layer_violations(&EVAL_PARTS) {
+                out.push(format!(
+                    "eval part order (rollouts, protocol, report, reproduce): {} uses {}",
+                    a.join("::"),
+                    b.join("::")
+                ));
+            }
+        }
+    }
+    for (f, n) in lines::long_files(root)? {
+        out.push(format!(
+            "{} has {n} lines (more than {})",
+            f.display(),
+            lines::MAX_LINES
+        ));
+    }
+    for (f, l, t) in lines::issue_citations(root)? {
+        out.push(format!("issue cited at {}:{l}: {t}", f.display()));
+    }
+    Ok(out)
+}
+
+/// The crates (and the CLI) whose module graphs the import checks read.
+pub const CRATES: [&str; 7] = [
+    "crates/tvd",
+    "crates/bid",
+    "crates/pusht-sim",
+    "crates/vqbet",
+    "crates/eval",
+    "crates/py",
+    "xtask",
+];
+
+/// `eval`'s parts in data order: each may use only those before it.
+pub const EVAL_PARTS: [&str; 4] = ["rollouts", "protocol", "report", "reproduce"];

@@ -5,7 +5,8 @@
 
 use eval::protocol::stages::Stage;
 use eval::reproduce::config::ReproduceConfig;
-use eval::reproduce::pipeline::{Outcome, reproduce};
+use eval::reproduce::outcome::Outcome;
+use eval::reproduce::pipeline::reproduce;
 use eval::rollouts::records::UnitRecord;
 use eval::rollouts::store::Store;
 

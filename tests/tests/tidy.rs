@@ -1,5 +1,6 @@
-//! Tidy: every Rust source file opens with a `//!` line saying what it is, and no file refers to a path
-//! outside the repository (a fresh clone has nothing beside it).
+//! Tidy: every Rust source file opens with a `//!` line saying what it is, no file refers to a path
+//! outside the repository (a fresh clone has nothing beside it), no import circles, `eval`'s parts in
+//! data order, no file past the line limit, no issue numbers cited.
 
 #[test]
 fn every_rs_file_opens_with_module_doc() {
@@ -66,5 +67,70 @@ fn tidy_detects_outside_paths() {
             ("docs/bad.md".to_string(), 1),
             ("docs/bad.md".to_string(), 2)
         ]
+    );
+}
+
+#[test]
+fn no_import_circle_between_sibling_modules() {
+    let root = integration_tests::workspace_root();
+    let mut found = Vec::new();
+    for c in integration_tests::CRATES {
+        let g = integration_tests::imports::module_graph(&root.join(c).join("src")).unwrap();
+        for circle in g.circles() {
+            let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
+            found.push(format!("{c}: {}", names.join(" ↔ ")));
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "modules that import each other:\n{}",
+        found.join("\n")
+    );
+}
+
+#[test]
+fn eval_parts_use_only_the_parts_before_them() {
+    let root = integration_tests::workspace_root();
+    let g = integration_tests::imports::module_graph(&root.join("crates/eval/src")).unwrap();
+    for part in ["rollouts", "protocol", "report", "reproduce"] {
+        assert!(
+            g.modules.contains(&vec![part.to_string()]),
+            "eval has no {part}"
+        );
+    }
+    let bad = g.layer_violations(&["rollouts", "protocol", "report", "reproduce"]);
+    assert!(
+        bad.is_empty(),
+        "eval modules that use a later part (rollouts → protocol → report → reproduce):\n{}",
+        bad.iter()
+            .map(|(a, b)| format!("  {} uses {}", a.join("::"), b.join("::")))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+#[test]
+fn no_rust_file_is_longer_than_the_limit() {
+    let root = integration_tests::workspace_root();
+    let long = integration_tests::lines::long_files(&root).unwrap();
+    assert!(
+        long.is_empty(),
+        "files over {} lines (split them by concept): {long:?}",
+        integration_tests::lines::MAX_LINES
+    );
+}
+
+#[test]
+fn no_source_or_doc_cites_an_issue_number() {
+    let root = integration_tests::workspace_root();
+    let found = integration_tests::lines::issue_citations(&root).unwrap();
+    assert!(
+        found.is_empty(),
+        "say what the code does and why, or cite docs/reference, instead of an issue:\n{}",
+        found
+            .iter()
+            .map(|(f, l, t)| format!("  {}:{l}: {t}", f.display()))
+            .collect::<Vec<_>>()
+            .join("\n")
     );
 }

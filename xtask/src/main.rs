@@ -63,6 +63,11 @@ enum Cmd {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    // A mistyped or unavailable TVBID_SIMD would otherwise silently fall back to the best level.
+    if let Some(Err(e)) = vqbet::simd::env_level() {
+        eprintln!("error: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
     let result = match cli.cmd {
         Cmd::Bid(c) => bid_cmd::run(c),
         Cmd::Sim(c) => sim_cmd::run(c),

@@ -8,7 +8,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
-use eval::reproduce::pipeline::{Force, Observer, Options, Outcome};
+use eval::reproduce::outcome::Outcome;
+use eval::reproduce::pipeline::{Force, Observer, Options};
 use eval::rollouts::records::UnitRecord;
 use eval::rollouts::spec::Shard;
 use eval::rollouts::store::Store;

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use pusht_sim::episode::{dataset_scenes, replay, seed_scenes};
 use pusht_sim::render::{Scene, encode_gif, encode_png, render};
 use pusht_sim::{Engine, EnvParams, Pose, PushTEnv, ResetOrder, coverage};
 use serde::{Deserialize, Serialize};
@@ -100,21 +101,6 @@ struct RolloutIn {
     order: Option<String>,
 }
 
-#[derive(Serialize)]
-struct StepOut {
-    state: [f64; 5],
-    coverage: f64,
-    reward: f64,
-    success: bool,
-    terminated: bool,
-}
-
-#[derive(Serialize)]
-struct RolloutOut {
-    init_state: [f64; 5],
-    steps: Vec<StepOut>,
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CoverageIn {
@@ -178,20 +164,7 @@ pub fn run(c: SimCmd) -> Result<()> {
             let init = fixed::<5>("init", &input.init)?;
             let actions = actions_of(&input.actions)?;
             let order = order_of(input.order.as_deref())?;
-            let mut env = engine.env()?;
-            let init_state = env.reset_to_state(init, order)?.state;
-            let mut steps = Vec::with_capacity(actions.len());
-            for a in actions {
-                let r = env.step(a)?;
-                steps.push(StepOut {
-                    state: r.obs.state,
-                    coverage: r.coverage,
-                    reward: r.reward,
-                    success: r.success,
-                    terminated: r.terminated,
-                });
-            }
-            io::print_json(&RolloutOut { init_state, steps })
+            io::print_json(&replay(&mut engine.env()?, init, order, &actions)?)
         }
         SimCmd::Coverage => {
             let input: CoverageIn = io::read_stdin_json("coverage")?;
@@ -250,7 +223,7 @@ pub fn run(c: SimCmd) -> Result<()> {
             // Episode sources: a seed (+ actions) here; a dataset episode can be added beside it.
             let scenes = match (seed, &dataset) {
                 (_, Some(path)) => dataset_episode(path, episode)?,
-                (Some(seed), None) => seed_episode(&engine, seed, &actions)?,
+                (Some(seed), None) => seed_scenes(&mut engine.env()?, seed, &actions)?,
                 (None, None) => bail!(
                     "--seed or --dataset is required (the episode to render starts from a reset or is recorded)"
                 ),
@@ -263,7 +236,8 @@ pub fn run(c: SimCmd) -> Result<()> {
             } else {
                 encode_gif(&scenes, size, fps)?
             };
-            io::write_atomic(&out, &bytes)?;
+            vqbet::files::write_atomic(&out, &bytes)
+                .with_context(|| format!("writing {}", out.display()))?;
             eprintln!(
                 "wrote {} ({} frames, {size}x{size})",
                 out.display(),
@@ -274,38 +248,15 @@ pub fn run(c: SimCmd) -> Result<()> {
     }
 }
 
-/// The frames of an episode from the legacy reset of `seed`: the start, then one per action with
-/// its target marker. (Other episode sources, such as a dataset episode, plug in beside this.)
-fn seed_episode(engine: &EngineArg, seed: u32, actions: &[[f64; 2]]) -> Result<Vec<Scene>> {
-    let mut env = engine.env()?;
-    let start = env.reset(seed);
-    let mut scenes = vec![Scene::from_state(&start.state, None)];
-    for &a in actions {
-        let r = env.step(a)?;
-        scenes.push(Scene {
-            agent: r.obs.agent(),
-            block: r.obs.block(),
-            action: Some(a),
-        });
-    }
-    Ok(scenes)
-}
-
-/// The frames of episode `k` of a dataset: each recorded state (raw angle) with the target of the
-/// action taken in it, where the mouse is at that moment.
+/// The frames of episode `k` of the dataset at `path`.
 fn dataset_episode(path: &Path, k: usize) -> Result<Vec<Scene>> {
     let ds = pusht_sim::dataset::PushTDataset::read(path)?;
-    let Some(ep) = ds.episode(k) else {
+    let Some(scenes) = dataset_scenes(&ds, k) else {
         bail!(
             "--episode {k} is out of range: {} has {} episodes",
             path.display(),
             ds.num_episodes()
         );
     };
-    Ok(ep
-        .state
-        .iter()
-        .zip(ep.action)
-        .map(|(s, a)| Scene::from_state(&s.map(f64::from), Some(a.map(f64::from))))
-        .collect())
+    Ok(scenes)
 }

@@ -1,6 +1,6 @@
 //! bid_lerobot's EMA sampler: one new chunk per decision, blended with the prior before execution.
 //!
-//! A baseline the paper omits (issue 12). The official `ema_sampler` (bid_lerobot HEAD,
+//! A baseline the paper omits. The official `ema_sampler` (bid_lerobot HEAD,
 //! `lerobot/common/samplers/single.py`, N = 1, β = 0.25) draws one chunk `new` (PH steps) at a decision
 //! and, when a prior exists (the previous plan shifted by AH, CH = PH − AH steps, noised by the
 //! evaluation like every prior), executes

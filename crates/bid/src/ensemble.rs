@@ -1,7 +1,7 @@
 //! ACT-style temporal ensembling (AH = 1): the executed action at step t is an exponentially weighted
 //! mean of every stored chunk's prediction for step t.
 //!
-//! A baseline the paper omits (issue 12). ACT (Zhao et al. 2023, "Learning Fine-Grained Bimanual
+//! A baseline the paper omits. ACT (Zhao et al. 2023, "Learning Fine-Grained Bimanual
 //! Manipulation with Low-Cost Hardware", code `tonyzhaozh/act`, `imitate_episodes.py::eval_bc`) queries the
 //! policy every step, writes the chunk predicted at step t' into row t' of `all_time_actions` (columns
 //! t'..t'+PH), and executes `Σ_i w_i·all_time_actions[i, t]` over the populated rows i, oldest first, with

@@ -2,7 +2,7 @@
 //!
 //! Two of them, `ema` ([`EmaSampler`]) and `temporal-ensemble` ([`EnsembleSampler`]), choose like
 //! `random` (the first sample) and declare a [`Smoothing`] of the executed actions that the caller (the
-//! evaluation's rollout) applies: they are baselines that smooth instead of choosing (issue 12).
+//! evaluation's rollout) applies: they are baselines that smooth instead of choosing.
 //!
 //! A selector is a [`Scorer`] plus the state it needs across the decisions of an episode: the candidate
 //! sets it was given (recorded for the TVD estimators: the last one for `tv-bid`, the last CQ for

@@ -5,7 +5,8 @@
 //! `cargo run --release -p eval --example scripted_protocol [ROOT]` (default: a temporary folder)
 
 use eval::reproduce::config::ReproduceConfig;
-use eval::reproduce::pipeline::{Options, Outcome, evaluate};
+use eval::reproduce::outcome::Outcome;
+use eval::reproduce::pipeline::{Options, evaluate};
 use eval::rollouts::policy::{PolicyPair, ScriptedPolicy};
 
 fn main() -> eval::Result<()> {

@@ -15,7 +15,7 @@
 //!
 #![doc = include_str!("../README.md")]
 
-pub mod error;
+mod error;
 pub mod protocol;
 pub mod report;
 pub mod reproduce;

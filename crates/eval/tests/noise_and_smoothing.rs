@@ -176,8 +176,7 @@ fn temporal_ensemble_refuses_open_loop_at_check_time() {
         )
     };
     let e = run(3, SelectorSpec::TemporalEnsemble)
-        .err()
-        .expect("AH = 3 must be refused")
+        .expect_err("AH = 3 must be refused")
         .to_string();
     assert!(
         e.contains("temporal-ensemble") && e.contains("ah = 1"),
@@ -224,7 +223,7 @@ impl ChunkPolicy for Replay {
         _temperature: f32,
         _rng: &mut ChaCha8Rng,
         out: &mut PolicySamples,
-    ) -> eval::error::Result<()> {
+    ) -> eval::Result<()> {
         out.n = n;
         out.chunk_len = 5;
         out.latent_dim = 0;

@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use eval::protocol::stages::Stage;
 use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
-use eval::reproduce::pipeline::{Observer, Options, Outcome, Run, reproduce};
+use eval::reproduce::outcome::{Outcome, Run};
+use eval::reproduce::pipeline::{Observer, Options, reproduce};
 use eval::rollouts::lockstep::Lockstep;
 use eval::rollouts::records::UnitRecord;
 use eval::rollouts::spec::Shard;

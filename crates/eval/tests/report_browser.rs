@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use eval::reproduce::config::ReproduceConfig;
-use eval::reproduce::pipeline::{Outcome, reproduce};
+use eval::reproduce::outcome::Outcome;
+use eval::reproduce::pipeline::reproduce;
 
 fn browser() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("CHROMIUM") {

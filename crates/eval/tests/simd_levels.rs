@@ -15,7 +15,13 @@ use vqbet::simd::{available, set_level};
 fn records(strong: &VqBetPolicy, weak: &VqBetPolicy, runs: &[ValidRun]) -> Vec<EpisodeResult> {
     let jobs: Vec<Job<'_>> = runs
         .iter()
-        .flat_map(|run| (0..3).map(move |episode| Job { run, seed: 1, episode }))
+        .flat_map(|run| {
+            (0..3).map(move |episode| Job {
+                run,
+                seed: 1,
+                episode,
+            })
+        })
         .collect();
     run_jobs(
         &jobs,

@@ -95,6 +95,7 @@
 mod chipmunk;
 pub mod coverage;
 pub mod env;
+pub mod episode;
 pub mod error;
 pub mod expert;
 pub mod geometry;

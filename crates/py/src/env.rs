@@ -2,7 +2,7 @@
 //!
 //! Observations are those of [`crate::obs`]; pixel observations and `render()` frames are
 //! gym-pusht's images (`pusht_sim::render::Renderer`: its pygame canvas and OpenCV resize, pixel for
-//! pixel), rendered with buffers the core keeps. The vector core is in [`crate::vec_env`].
+//! pixel), rendered with buffers the core keeps. The vector core (`vec_env`) builds on this one.
 
 use crate::arrays::{Input, check_shape};
 use crate::errors::value_error;
@@ -12,10 +12,9 @@ use pusht_sim::{EnvParams, Obs, PushTEnv, ResetOrder};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// Registers the classes of this module and the vector core.
+/// Registers the classes of this module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PushTCore>()?;
-    m.add_class::<crate::vec_env::VecPushTCore>()?;
     m.add_function(wrap_pyfunction!(legacy_reset_state, m)?)?;
     m.add("OBS_TYPES", obs::NAMES.to_vec())?;
     Ok(())

@@ -26,5 +26,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     selection::register(m)?;
     env::register(m)?;
+    m.add_class::<vec_env::VecPushTCore>()?;
     Ok(())
 }

@@ -40,7 +40,7 @@ pub struct TrainState {
     pub v: Vec<f32>,
     /// Adam step counter.
     pub t: u64,
-    /// [`Demonstrations::fingerprint`](crate::Demonstrations::fingerprint) of the training data.
+    /// [`Demonstrations::fingerprint`](crate::data::Demonstrations::fingerprint) of the training data.
     pub data_fingerprint: u64,
 }
 

@@ -394,7 +394,6 @@ impl Params {
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("Params serialise to TOML")
     }
-
 }
 
 /// Parameters that passed [`Params::check`]; the only form the model and trainer accept.

@@ -70,7 +70,7 @@ fn optimiser(prefix: &str, lr: f64, betas: [f64; 2], eps: f64, wd: f64) -> Resul
 }
 
 impl Params {
-    /// Validates every field; see the module docs of [`crate::config`].
+    /// Validates every field (each error names its field, e.g. `phase2.lr`).
     pub fn check(self) -> Result<ValidConfig> {
         check_fields(&self)?;
         Ok(ValidConfig(self))

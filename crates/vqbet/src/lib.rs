@@ -6,7 +6,7 @@
 //! `decode(sum_g e_g[c_g]) * act_scale + sum_g offset[g, c_g]`.
 //!
 //! * [`Params`] / [`ValidConfig`]: TOML configuration with the `official` and `cpu` presets.
-//! * [`Demonstrations`] -> [`train::train`]: both phases, validation, checkpoints, resume, weak/strong.
+//! * [`data::Demonstrations`] -> [`train::train`]: both phases, validation, checkpoints, resume, weak/strong.
 //! * [`Policy`]: batched inference, one GPT forward per observation window and `N` code samples.
 //! * [`checkpoint`]: safetensors files (PyTorch layout and names, config as JSON metadata).
 //!
@@ -23,16 +23,16 @@
 //! assert_eq!(out.chunk(1, 15).len(), 5);
 //! ```
 //!
-//! Every layer is generic over [`Float`] (`f32` for training, `f64` for gradient checks). Training is
+//! Every layer is generic over [`float::Float`] (`f32` for training, `f64` for gradient checks). Training is
 //! data-parallel over fixed batch shards with a fixed-order gradient reduction, so results are
 //! bit-identical for any number of threads.
 
 pub mod bench;
 pub mod checkpoint;
-pub mod config;
+mod config;
 mod config_check;
 pub mod data;
-pub mod error;
+mod error;
 pub mod files;
 pub mod float;
 pub mod gpt;
@@ -44,7 +44,7 @@ pub mod loss;
 pub mod model;
 pub mod optim;
 pub mod params;
-pub mod policy;
+mod policy;
 pub mod prior;
 pub mod rng;
 pub mod rowkernel;
@@ -56,9 +56,6 @@ pub mod tensor;
 pub mod train;
 pub mod vqvae;
 
-pub use config::{ACT_DIM, OBS_DIM, OffsetCodes, Params, ScheduleKind, ValidConfig};
-pub use data::Demonstrations;
+pub use config::*;
 pub use error::{Error, Result};
-pub use float::Float;
-pub use model::VqBet;
 pub use policy::{Policy, Samples};

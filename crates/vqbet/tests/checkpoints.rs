@@ -5,7 +5,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use vqbet::checkpoint::{self, FORMAT};
 use vqbet::data::ObsStats;
-use vqbet::{Error, Params, Policy, Samples, VqBet};
+use vqbet::model::VqBet;
+use vqbet::{Error, Params, Policy, Samples};
 
 fn tmp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!(

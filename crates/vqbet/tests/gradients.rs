@@ -8,17 +8,18 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vqbet::config::OffsetCodes;
+use vqbet::OffsetCodes;
 use vqbet::layers::dropout::draw_mask;
 use vqbet::layers::gelu::{gelu_backward, gelu_forward};
 use vqbet::layers::{CausalSelfAttention, LayerNorm, Linear, Mlp, PositionalEmbedding};
 use vqbet::loss::{LossBatch, bet_loss, focal};
+use vqbet::model::VqBet;
 use vqbet::params::ParamLayout;
 use vqbet::prior::ShardInputs;
 use vqbet::rvq::EmaStats;
 use vqbet::tensor::Accum;
 use vqbet::vqvae::Phase1Anchor;
-use vqbet::{Params, ValidConfig, VqBet, data::ObsStats};
+use vqbet::{Params, ValidConfig, data::ObsStats};
 
 const H: f64 = 1e-5;
 const TOL: f64 = 1e-6;

@@ -4,7 +4,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use vqbet::bench::{obs_windows, pusht_stats};
-use vqbet::{Error, Params, Policy, Samples, VqBet};
+use vqbet::model::VqBet;
+use vqbet::{Error, Params, Policy, Samples};
 
 fn policy(seed: u64) -> Policy {
     let cfg = Params::tiny().check().unwrap();

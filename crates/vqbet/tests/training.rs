@@ -3,11 +3,12 @@
 //! folders are never silently overwritten.
 
 use std::path::{Path, PathBuf};
+use vqbet::data::Demonstrations;
 use vqbet::synthetic::toy_demonstrations;
 use vqbet::train::{
     CheckpointKind, TrainEvent, TrainObserver, TrainOptions, TrainOutcome, runlog, train,
 };
-use vqbet::{Demonstrations, Error, Params, ValidConfig};
+use vqbet::{Error, Params, ValidConfig};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("vqbet-test-{name}-{}", std::process::id()));

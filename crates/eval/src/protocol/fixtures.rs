@@ -1,7 +1,6 @@
-//! Synthetic tuning and test records for the tests of the protocol and report modules.
+//! Synthetic tuning and test records for the tests of the protocol and report modules (reports built
+//! from them: [`crate::protocol::claims::fixtures`]).
 
-use crate::protocol::claims::{ProtocolReport, ReportParams, build};
-use crate::protocol::paired::PairedParams;
 use crate::protocol::stages::{Protocol, ProtocolParams, Stage};
 use crate::rollouts::records::{EpisodeResult, UnitRecord};
 use crate::rollouts::spec::{RunConfig, SelectorSpec, WorkUnit};
@@ -71,16 +70,6 @@ pub fn tv(s: f64, bins: usize) -> SelectorSpec {
     SelectorSpec::TvBid { s, bins }
 }
 
-pub fn params() -> ReportParams {
-    ReportParams {
-        bootstrap_resamples: 500,
-        paired: PairedParams {
-            resamples: 2000,
-            ..Default::default()
-        },
-    }
-}
-
 /// Tuning: tv(2,8) best on average (30, 30 of 50) over tv(1,12) (40, 10), though tv(1,12) has the
 /// best single cell. Test: tv(0.5,5) beats both (must not be picked: it was never tuned), tv(2,8)
 /// succeeds on 120 of 200 in seed 0, 110 in seeds 1–2, at both η.
@@ -116,41 +105,4 @@ pub fn tuned_fixture() -> (Vec<UnitRecord>, Vec<UnitRecord>) {
         }));
     }
     (tuning, test)
-}
-
-/// The report of [`tuned_fixture`].
-pub fn tuned_report() -> (ProtocolReport, Vec<UnitRecord>) {
-    let (tuning, test) = tuned_fixture();
-    (build(&tuning, &test, &protocol(), &params()).unwrap(), test)
-}
-
-/// Claims that hold, are contradicted and detect nothing at AH = 1, η = 1 (the paper-mix and official
-/// BID, a tuned TV-BID and SW-BID; see the comments for the win counts).
-pub fn claims_report() -> ProtocolReport {
-    let sw = SelectorSpec::SwBid {
-        s: 1.0,
-        bins: 12,
-        window: 4,
-    };
-    let mut tuning = Vec::new();
-    tuning.extend(seeds(Stage::Tuning, 1, 1.0, tv(2.0, 8), |_, i| i < 25));
-    tuning.extend(seeds(Stage::Tuning, 1, 1.0, sw, |_, i| i < 25));
-    // Per seed of 200: official BID wins 0..100; TV-BID 0..130 (30 more, none fewer); the paper-mix
-    // BID 0..160 (30 more than TV-BID); SW-BID 20..120 (20 discordant each way with official BID).
-    let mut test = Vec::new();
-    test.extend(seeds(
-        Stage::Test,
-        1,
-        1.0,
-        SelectorSpec::BidReference,
-        |_, i| i < 100,
-    ));
-    test.extend(seeds(Stage::Test, 1, 1.0, tv(2.0, 8), |_, i| i < 130));
-    test.extend(seeds(Stage::Test, 1, 1.0, SelectorSpec::Bid, |_, i| {
-        i < 160
-    }));
-    test.extend(seeds(Stage::Test, 1, 1.0, sw, |_, i| {
-        (20..120).contains(&i)
-    }));
-    build(&tuning, &test, &protocol(), &params()).unwrap()
 }

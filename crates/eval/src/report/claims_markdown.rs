@@ -143,7 +143,7 @@ fn fmt_p(p: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use crate::protocol::fixtures::{claims_report, tuned_report};
+    use crate::protocol::claims::fixtures::{claims_report, tuned_report};
 
     #[test]
     fn table1_selections_and_grid_sensitivity_state_what_they_are() {

@@ -39,7 +39,7 @@ pub struct ReportInput {
     pub version: String,
 }
 
-/// Files written by [`write`].
+/// Files written by [`write()`].
 #[derive(Clone, Debug, Serialize)]
 pub struct ReportFiles {
     /// `report.md`.

@@ -92,7 +92,7 @@ pub fn success_vs_noise_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::protocol::fixtures::tuned_report;
+    use crate::protocol::claims::fixtures::tuned_report;
 
     #[test]
     fn success_vs_noise_figure_has_bands_for_the_tuned_rows() {

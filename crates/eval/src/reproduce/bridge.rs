@@ -9,8 +9,8 @@ use pusht_sim::{Pose, keypoints};
 
 use crate::error::Result;
 
-/// The dataset's observations, actions and episode boundaries as [`vqbet::Demonstrations`].
-pub fn demonstrations(ds: &PushTDataset) -> Result<vqbet::Demonstrations> {
+/// The dataset's observations, actions and episode boundaries as [`vqbet::data::Demonstrations`].
+pub fn demonstrations(ds: &PushTDataset) -> Result<vqbet::data::Demonstrations> {
     let mut obs = Vec::with_capacity(ds.state.len());
     for (t, s) in ds.state.iter().enumerate() {
         let mut o = [0f32; 20];
@@ -37,7 +37,7 @@ pub fn demonstrations(ds: &PushTDataset) -> Result<vqbet::Demonstrations> {
         o[19] = s[1];
         obs.push(o);
     }
-    let demos = vqbet::Demonstrations {
+    let demos = vqbet::data::Demonstrations {
         obs,
         actions: ds.action.clone(),
         episode_ends: ds.episode_ends.clone(),

@@ -10,7 +10,7 @@
 //! - **Two stages** ([`crate::protocol::stages`]): the tuning grid on tuning start states, then
 //!   [`crate::protocol::selection::select_all`] per loop mode, then every test row on the held-out test
 //!   start states; each unit starts at [`crate::protocol::stages::Protocol::env_seed_start`] of its
-//!   stage and seed. Both sweeps go through one routine ([`Pipeline::sweep`]).
+//!   stage and seed. Both sweeps go through one routine.
 //! - **Shards** (`--shard i/n`): a shard runs slice i/n of everything that can run before the selection
 //!   is known, namely the tuning units and the test rows that do not depend on tuning, into
 //!   `<stage>-shard<i>of<n>.jsonl`. After `cargo xtask merge` of each stage's shards into its store, an
@@ -26,13 +26,12 @@ use pusht_sim::EnvParams;
 use vqbet::train::{TrainEvent, TrainObserver, TrainOptions, TrainOutcome};
 
 use crate::error::{EvalError, Result};
-use crate::protocol::claims::ProtocolReport;
 use crate::protocol::selection::{Selection, TuningSet, select_all};
 use crate::protocol::stages::Stage;
-use crate::report::document::ReportFiles;
 use crate::reproduce::config::ValidReproduceConfig;
 use crate::reproduce::config::paths::Paths;
 use crate::reproduce::demos;
+use crate::reproduce::outcome::{Outcome, Run, StageRun};
 use crate::rollouts::lockstep::Lockstep;
 use crate::rollouts::policy::{ChunkPolicy, PolicyPair, VqBetPolicy};
 use crate::rollouts::records::UnitRecord;
@@ -97,55 +96,6 @@ impl Default for Options {
             version: format!("tv-bid {}", env!("CARGO_PKG_VERSION")),
         }
     }
-}
-
-/// What one stage did.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StageRun {
-    /// `demos`, `train`, `tuning`, `test` or `report`.
-    pub stage: &'static str,
-    /// Whether its artifact was reused as is.
-    pub cached: bool,
-    /// Sweep units evaluated (0 for the other stages).
-    pub units_run: usize,
-    /// Wall time, seconds.
-    pub seconds: f64,
-}
-
-/// How [`reproduce`] ended.
-#[derive(Clone, Debug)]
-pub enum Outcome {
-    /// `prepare_only`: demonstrations and checkpoints are in place.
-    Prepared,
-    /// A shard's slice is done; merge the shard stores, then run unsharded.
-    ShardDone,
-    /// Stopped by the observer; rerunning continues where it stopped.
-    Interrupted {
-        /// The stage that was running.
-        stage: &'static str,
-        /// Units (or training: 0) done of `total`.
-        done: usize,
-        /// Units of the stage.
-        total: usize,
-    },
-    /// The report was written.
-    Reported {
-        /// Its content.
-        report: Box<ProtocolReport>,
-        /// Its files.
-        files: ReportFiles,
-    },
-}
-
-/// What [`reproduce`] did.
-#[derive(Clone, Debug)]
-pub struct Run {
-    /// The artifacts' paths.
-    pub paths: Paths,
-    /// The stages, in order.
-    pub stages: Vec<StageRun>,
-    /// How it ended.
-    pub outcome: Outcome,
 }
 
 /// Runs the reproduction `cfg` under `root` (data/, runs/, results/); see the module docs.

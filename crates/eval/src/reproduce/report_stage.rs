@@ -17,7 +17,7 @@ use crate::report::success_figure::success_vs_noise_figures;
 use crate::report::tables::{self, noise_size_markdown};
 use crate::reproduce::config::ValidReproduceConfig;
 use crate::reproduce::config::paths::Paths;
-use crate::reproduce::pipeline::StageRun;
+use crate::reproduce::outcome::StageRun;
 use crate::rollouts::noise_size::noise_size_table;
 use crate::rollouts::policy::{ChunkPolicy, PolicyPair};
 use crate::rollouts::records::UnitRecord;

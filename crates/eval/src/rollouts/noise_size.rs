@@ -1,4 +1,4 @@
-//! The executed noise's measured size per noise level: mean and p90 of |offset| in pixels (issue 12 §4).
+//! The executed noise's measured size per noise level: mean and p90 of |offset| in pixels.
 //!
 //! The official noise is proportional to the policy's own displacement (η · s · (Q₁ − Q₀), [`crate::rollouts::noise`]),
 //! so the same η means different pixel offsets for different policies; this table lets a reader compare

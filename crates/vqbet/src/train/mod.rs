@@ -13,7 +13,7 @@
 //!
 //! ```no_run
 //! use vqbet::train::{train, Silent, TrainOptions};
-//! # fn demo(demos: vqbet::Demonstrations) -> vqbet::Result<()> {
+//! # fn demo(demos: vqbet::data::Demonstrations) -> vqbet::Result<()> {
 //! let cfg = vqbet::Params::load("configs/vqbet-cpu.toml".as_ref())?.check()?;
 //! let outcome = train(&cfg, &demos, "runs/vqbet".as_ref(), &TrainOptions { threads: 2, resume: true }, &mut Silent)?;
 //! # Ok(()) }
@@ -397,4 +397,3 @@ pub(crate) fn all_codes(vq: &VqVae<f32>, prep: &Prepared) -> Vec<u16> {
         });
     out
 }
-

@@ -8,7 +8,7 @@ use crate::rollouts::rollout::ValidRun;
 use crate::rollouts::spec::{RunConfig, SelectorSpec, WorkUnit, units_of};
 
 impl ReproduceConfig {
-    /// The tuning units in canonical order ([`TuningSpec::configs`]).
+    /// The tuning units in canonical order ([`crate::reproduce::config::TuningSpec::configs`]).
     pub fn tuning_units(&self) -> Vec<WorkUnit> {
         units_of(
             &self.tuning.configs(),

@@ -2,7 +2,8 @@
 
 use super::*;
 
-use crate::protocol::fixtures::{claims_report, params, protocol, seeds, tuned_fixture, tv};
+use crate::protocol::claims::fixtures::{claims_report, params};
+use crate::protocol::fixtures::{protocol, seeds, tuned_fixture, tv};
 
 fn line<'a>(r: &'a ProtocolReport, label: &str) -> Option<&'a Table1Line> {
     r.table1.iter().find(|l| l.label == label)

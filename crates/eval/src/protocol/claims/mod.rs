@@ -33,7 +33,8 @@ use crate::rollouts::records::UnitRecord;
 use crate::rollouts::spec::{RunConfig, SelectorSpec};
 
 #[cfg(test)]
-#[path = "claims_tests.rs"]
+pub(crate) mod fixtures;
+#[cfg(test)]
 mod tests;
 
 /// The paper's fixed TV-BID configuration (§5.2: s = 1.0, b = 12 in both loop modes).
