@@ -113,6 +113,8 @@ struct Thread {
 struct Pair {
     a: Thread,
     b: Thread,
+    /// The narrow phase's cached GJK simplex (`cpCollisionID`), 0 for a new pair.
+    id: u32,
 }
 
 const EMPTY_THREAD: Thread = Thread {
@@ -154,6 +156,7 @@ impl BBTree {
             pairs: [Pair {
                 a: EMPTY_THREAD,
                 b: EMPTY_THREAD,
+                id: 0,
             }; PAIRS],
             free_pairs: [0; PAIRS],
             n_free_pairs: 0,
@@ -353,6 +356,7 @@ impl BBTree {
                 leaf: b,
                 next: next_b,
             },
+            id: 0,
         };
         self.nm(a).pairs = pair;
         self.nm(b).pairs = pair;
@@ -371,7 +375,7 @@ impl BBTree {
         subtree: u8,
         leaf: u8,
         left: bool,
-        visit: &mut dyn FnMut(u8, u8),
+        visit: &mut dyn FnMut(u8, u8, u8),
     ) {
         if !self.n(leaf).bb.intersects(&self.n(subtree).bb) {
             return;
@@ -383,7 +387,8 @@ impl BBTree {
                 if self.n(subtree).stamp < self.n(leaf).stamp {
                     self.pair_insert(subtree, leaf);
                 }
-                visit(self.n(leaf).obj, self.n(subtree).obj);
+                // A new pair: the narrow phase starts without a cached simplex.
+                visit(self.n(leaf).obj, self.n(subtree).obj, NONE);
             }
         } else {
             let (a, b) = (self.n(subtree).a, self.n(subtree).b);
@@ -392,7 +397,7 @@ impl BBTree {
         }
     }
 
-    fn mark_leaf(&mut self, leaf: u8, with_static: bool, visit: &mut dyn FnMut(u8, u8)) {
+    fn mark_leaf(&mut self, leaf: u8, with_static: bool, visit: &mut dyn FnMut(u8, u8, u8)) {
         if self.n(leaf).stamp == self.stamp {
             if with_static && self.static_root != NONE {
                 self.mark_leaf_query(self.static_root, leaf, false, visit);
@@ -414,7 +419,7 @@ impl BBTree {
             while pair != NONE {
                 let p = self.pairs[pair as usize];
                 if p.b.leaf == leaf {
-                    visit(self.n(p.a.leaf).obj, self.n(leaf).obj);
+                    visit(self.n(p.a.leaf).obj, self.n(leaf).obj, pair);
                     pair = p.b.next;
                 } else {
                     pair = p.a.next;
@@ -423,7 +428,7 @@ impl BBTree {
         }
     }
 
-    fn mark_subtree(&mut self, subtree: u8, visit: &mut dyn FnMut(u8, u8)) {
+    fn mark_subtree(&mut self, subtree: u8, visit: &mut dyn FnMut(u8, u8, u8)) {
         if self.is_leaf(subtree) {
             self.mark_leaf(subtree, true, visit);
         } else {
@@ -455,7 +460,7 @@ impl BBTree {
         self.nm(leaf).stamp = self.stamp;
         // LeafAddPairs against the dynamic tree.
         if self.root != NONE {
-            self.mark_leaf_query(self.root, leaf, true, &mut |_, _| {});
+            self.mark_leaf_query(self.root, leaf, true, &mut |_, _, _| {});
         }
         self.stamp += 1;
     }
@@ -465,7 +470,7 @@ impl BBTree {
         let leaf = self.new_leaf(id, bb);
         self.root = self.subtree_insert(self.root, leaf);
         self.nm(leaf).stamp = self.stamp;
-        self.mark_leaf(leaf, true, &mut |_, _| {});
+        self.mark_leaf(leaf, true, &mut |_, _, _| {});
         self.stamp += 1;
     }
 
@@ -481,14 +486,32 @@ impl BBTree {
         }
     }
 
+    /// The cached GJK simplex of pair slot `pair` (as reported to `visit`); 0 for `NONE`.
+    pub fn pair_id(&self, pair: u8) -> u32 {
+        if pair == NONE {
+            0
+        } else {
+            self.pairs[pair as usize].id
+        }
+    }
+
+    /// Stores the narrow phase's simplex for pair slot `pair` (`NONE`: a new pair, not stored,
+    /// as `MarkLeafQuery` discards it).
+    pub fn set_pair_id(&mut self, pair: u8, id: u32) {
+        if pair != NONE {
+            self.pairs[pair as usize].id = id;
+        }
+    }
+
     /// `cpBBTreeReindexQuery`: updates the dynamic leaves (in `cpHashSet` order of the shape ids
     /// 4, 5, 6 in a 5-bin table: bar, stem, agent) and reports every candidate pair in Chipmunk's
-    /// order. `bbs` are the current shape boxes and `vels` the body velocities of agent, bar, stem.
+    /// order, with the pair slot that caches the narrow phase's simplex (`NONE` for a pair found
+    /// anew). `bbs` are the current shape boxes and `vels` the body velocities of agent, bar, stem.
     pub fn reindex_query(
         &mut self,
         bbs: [BB; 3],
         vels: [[f64; 2]; 3],
-        visit: &mut dyn FnMut(u8, u8),
+        visit: &mut dyn FnMut(u8, u8, u8),
     ) {
         for id in [BAR, STEM, AGENT] {
             let k = (id - AGENT) as usize;

@@ -2,6 +2,7 @@
 //! the solver: disk–polygon (`CircleToPoly`) and wall–polygon (`SegmentToPoly` + `ContactPoints`).
 
 use super::bbtree::BB;
+use super::gjk;
 use crate::geometry::{AGENT_RADIUS, WALL_RADIUS, WALLS};
 
 /// Local rectangles of the two block polygons: `[x0, x1, y0, y1]` (bar, stem).
@@ -16,10 +17,6 @@ pub(super) const POLY: [[[f64; 2]; 4]; 2] = [
 /// Local outward normals of the polygon planes: plane `i` is the edge from vertex `i − 1` to `i`
 /// (Chipmunk's `cpSplittingPlane` layout; the same for both rectangles).
 pub(super) const PLANE_N: [[f64; 2]; 4] = [[-1.0, 0.0], [0.0, -1.0], [1.0, 0.0], [0.0, 1.0]];
-
-/// Walls as (axis of their normal, centre-line coordinate), in gym-pusht's order:
-/// (5,506)–(5,5), (5,5)–(506,5), (506,5)–(506,506), (5,506)–(506,506).
-pub(super) const WALLS_AXIS: [(usize, f64); 4] = [(0, 5.0), (1, 5.0), (0, 506.0), (1, 506.0)];
 
 /// A wall segment's normal `tn = rperp(normalize(b − a))`, as Chipmunk stores it.
 pub(super) fn wall_tn(w: usize) -> [f64; 2] {
@@ -208,29 +205,28 @@ pub(super) fn circle_poly(
     })
 }
 
-/// Wall `w` against a block polygon with world vertices `v` and world plane normals `pn`:
-/// Chipmunk's `SegmentToPoly` (segment radius 2, polygon radius 0) and `ContactPoints`.
-pub(super) fn wall_poly(w: usize, v: &[[f64; 2]; 4], pn: &[[f64; 2]; 4]) -> Option<Collision> {
-    let (axis, line) = WALLS_AXIS[w];
-    // The normal from the wall to the polygon: the side of the smaller penetration (what EPA
-    // finds; inward for a block inside the world).
-    let min_a = v.iter().map(|p| p[axis]).fold(f64::INFINITY, f64::min);
-    let max_a = v.iter().map(|p| p[axis]).fold(f64::NEG_INFINITY, f64::max);
-    let depth_pos = (line + WALL_RADIUS) - min_a;
-    let depth_neg = max_a - (line - WALL_RADIUS);
-    let sign = if depth_pos <= depth_neg { 1.0 } else { -1.0 };
-    let mut n = [0.0; 2];
-    n[axis] = sign;
-    // GJK distance between the segment's centre line and the polygon.
-    let d = v
-        .iter()
-        .map(|p| (p[axis] - line) * sign)
-        .fold(f64::INFINITY, f64::min);
-    if d - WALL_RADIUS - 0.0 > 0.0 {
+/// Wall `w` against a block polygon with world vertices `v`, world plane normals `pn` and bounding
+/// box `bb`: Chipmunk's `SegmentToPoly` (segment radius 2, polygon radius 0) and `ContactPoints`.
+/// `id` is the GJK simplex cached for this shape pair; it is updated whether or not they touch.
+pub(super) fn wall_poly(
+    w: usize,
+    v: &[[f64; 2]; 4],
+    pn: &[[f64; 2]; 4],
+    bb: &BB,
+    id: &mut u32,
+) -> Option<Collision> {
+    let (a, b) = WALLS[w];
+    // The closest points of the wall's centre segment and the polygon decide the normal: the
+    // wall's normal along its length, the radial direction past its end points, EPA's minimum
+    // translation once the polygon crosses the centre line (docs/reference/gym-pusht.md §3).
+    let centre = |bb: &BB| [bb.l * 0.5 + bb.r * 0.5, bb.b * 0.5 + bb.t * 0.5];
+    let cp = gjk::segment_poly(a, b, v, centre(&wall_bb(w)), centre(bb), *id);
+    *id = cp.id;
+    let n = cp.n;
+    if cp.d - WALL_RADIUS - 0.0 > 0.0 {
         return None;
     }
     // Support edge of the segment along n (Chipmunk's SupportEdgeForSegment), with endpoint ids.
-    let (a, b) = WALLS[w];
     let ((e1a, ka), (e1b, kb)) = if dot(wall_tn(w), n) > 0.0 {
         ((a, 0u8), (b, 1u8))
     } else {

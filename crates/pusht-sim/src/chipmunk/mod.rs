@@ -7,7 +7,8 @@
 //! 1. integrate positions: block `p += (v + v_bias)·dt`, `a += (w + w_bias)·dt` (the velocity
 //!    solved in the *previous* substep), bias velocities reset; the agent is moved by the caller;
 //! 2. narrow phase at the new positions: disk–polygon (closest point, one contact) and
-//!    segment–polygon (the polygon's support edge against a wall of radius 2, up to two contacts);
+//!    segment–polygon (GJK / EPA between the wall's centre segment and the polygon for the normal,
+//!    then the polygon's support edge against a wall of radius 2, up to two contacts);
 //! 3. arbiter update: contacts keep the accumulated impulse of the contact with the same feature
 //!    key in the cached arbiter (kept for `collision_persistence = 3` steps);
 //! 4. pre-step: effective mass `1/k`, bias `−β·min(0, dist + slop)/dt` with `slop = 0.1`,
@@ -19,10 +20,14 @@
 //! Contact pairs are found and solved in Chipmunk's order, which its `cpBBTree` broad phase
 //! determines (see [`bbtree`]); it matters as soon as two contacts are active at once.
 //! Disk–polygon closest points are computed in closed form (Chipmunk uses GJK/EPA; the results
-//! agree to rounding); wall contacts follow Chipmunk's `ContactPoints` clipping exactly.
+//! agree to rounding). Wall contacts run Chipmunk's GJK / EPA ([`gjk`], with the simplex cached
+//! per broad-phase pair) and `ContactPoints` clipping operation for operation: a wall is a capsule,
+//! and where a T corner is squeezed past a wall's end its normal is radial, not the wall's
+//! (`docs/reference/gym-pusht.md` §3).
 
 mod bbtree;
 mod collide;
+mod gjk;
 
 use crate::geometry::{BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose};
 use bbtree::{AGENT, BAR, BBTree, STEM};
@@ -38,9 +43,10 @@ const ITERATIONS: usize = 10;
 /// Steps an arbiter stays cached after its last contact (`collisionPersistence`).
 const PERSISTENCE: u64 = 3;
 
-/// `collisionBias = (1 − 0.1f)^60` (pymunk's default, with Chipmunk's float literal).
+/// `collisionBias = cpfpow(1.0f - 0.1f, 60.0f)`: the base is a C `float` subtraction (0.9f, not
+/// 1 − (double)0.1f), raised to the 60th power in `double` (pymunk reports 0.0017970074436457143).
 fn collision_bias() -> f64 {
-    (1.0 - 0.1f32 as f64).powf(60.0)
+    f64::from(1.0f32 - 0.1f32).powf(60.0)
 }
 
 /// Number of shape pairs that can collide: agent with bar and stem, then 4 walls × 2 polygons.
@@ -184,7 +190,7 @@ impl Space {
         let bbs = [circle_bb(agent), poly_bb(&verts[0]), poly_bb(&verts[1])];
         let bv = self.block.v;
         self.tree
-            .reindex_query(bbs, [agent_v, bv, bv], &mut |_, _| {});
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |_, _, _| {});
     }
 
     /// One `cpSpaceStep(dt)`. The agent has already been moved to `agent` (kinematic position
@@ -214,12 +220,12 @@ impl Space {
         // 2.–3. Broad phase in Chipmunk's order, narrow phase, arbiter update.
         let bbs = [circle_bb(agent), poly_bb(&verts[0]), poly_bb(&verts[1])];
         let bv = self.block.v;
-        let mut visits = [(0u8, 0u8); 32];
+        let mut visits = [(0u8, 0u8, 0u8); 32];
         let mut n_visits = 0;
         self.tree
-            .reindex_query(bbs, [agent_v, bv, bv], &mut |x, y| {
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |x, y, slot| {
                 if n_visits < visits.len() {
-                    visits[n_visits] = (x, y);
+                    visits[n_visits] = (x, y, slot);
                     n_visits += 1;
                 }
             });
@@ -231,7 +237,7 @@ impl Space {
             w => wall_bb(w as usize),
         };
         self.n_active = 0;
-        for &(x, y) in &visits[..n_visits] {
+        for &(x, y, slot) in &visits[..n_visits] {
             let (lo, hi) = (x.min(y), x.max(y));
             // Agent–wall pairs have two infinite masses and bar–stem share a body: never solved.
             let pair = match (lo, hi) {
@@ -251,7 +257,10 @@ impl Space {
                 circle_poly(agent, &t, origin, pair)
             } else {
                 let k = (pair - 2) % 2;
-                wall_poly((pair - 2) / 2, &verts[k], &planes[k])
+                let mut id = self.tree.pair_id(slot);
+                let hit = wall_poly((pair - 2) / 2, &verts[k], &planes[k], &bbs[1 + k], &mut id);
+                self.tree.set_pair_id(slot, id);
+                hit
             };
             let Some(hit) = hit else { continue };
             let a_pos = if pair < 2 { agent } else { [0.0; 2] };
