@@ -370,12 +370,12 @@ impl BBTree {
 
     /// `MarkLeafQuery`: pairs `leaf` with the leaves of `subtree` whose boxes overlap it; for
     /// `left == false` also reports them (`visit`).
-    fn mark_leaf_query(
+    fn mark_leaf_query<F: FnMut(u8, u8, u8)>(
         &mut self,
         subtree: u8,
         leaf: u8,
         left: bool,
-        visit: &mut dyn FnMut(u8, u8, u8),
+        visit: &mut F,
     ) {
         if !self.n(leaf).bb.intersects(&self.n(subtree).bb) {
             return;
@@ -397,7 +397,7 @@ impl BBTree {
         }
     }
 
-    fn mark_leaf(&mut self, leaf: u8, with_static: bool, visit: &mut dyn FnMut(u8, u8, u8)) {
+    fn mark_leaf<F: FnMut(u8, u8, u8)>(&mut self, leaf: u8, with_static: bool, visit: &mut F) {
         if self.n(leaf).stamp == self.stamp {
             if with_static && self.static_root != NONE {
                 self.mark_leaf_query(self.static_root, leaf, false, visit);
@@ -428,7 +428,7 @@ impl BBTree {
         }
     }
 
-    fn mark_subtree(&mut self, subtree: u8, visit: &mut dyn FnMut(u8, u8, u8)) {
+    fn mark_subtree<F: FnMut(u8, u8, u8)>(&mut self, subtree: u8, visit: &mut F) {
         if self.is_leaf(subtree) {
             self.mark_leaf(subtree, true, visit);
         } else {
@@ -507,11 +507,11 @@ impl BBTree {
     /// 4, 5, 6 in a 5-bin table: bar, stem, agent) and reports every candidate pair in Chipmunk's
     /// order, with the pair slot that caches the narrow phase's simplex (`NONE` for a pair found
     /// anew). `bbs` are the current shape boxes and `vels` the body velocities of agent, bar, stem.
-    pub fn reindex_query(
+    pub fn reindex_query<F: FnMut(u8, u8, u8)>(
         &mut self,
         bbs: [BB; 3],
         vels: [[f64; 2]; 3],
-        visit: &mut dyn FnMut(u8, u8, u8),
+        visit: &mut F,
     ) {
         for id in [BAR, STEM, AGENT] {
             let k = (id - AGENT) as usize;

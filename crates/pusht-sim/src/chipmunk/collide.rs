@@ -18,12 +18,21 @@ pub(super) const POLY: [[[f64; 2]; 4]; 2] = [
 /// (Chipmunk's `cpSplittingPlane` layout; the same for both rectangles).
 pub(super) const PLANE_N: [[f64; 2]; 4] = [[-1.0, 0.0], [0.0, -1.0], [1.0, 0.0], [0.0, 1.0]];
 
-/// A wall segment's normal `tn = rperp(normalize(b − a))`, as Chipmunk stores it.
+/// The walls' normals `tn = rperp(normalize(b − a))` as Chipmunk stores them (`x · (1/x)` is
+/// 1 − ε for x = 501); a unit test checks them against [`wall_tn`].
+pub(super) const WALL_TN: [[f64; 2]; 4] = [
+    [-0.9999999999999999, -0.0],
+    [0.0, -0.9999999999999999],
+    [0.9999999999999999, -0.0],
+    [0.0, -0.9999999999999999],
+];
+
+/// A wall segment's normal `tn = rperp(normalize(b − a))`, computed as `cpSegmentShapeInit` does.
+#[cfg(test)]
 pub(super) fn wall_tn(w: usize) -> [f64; 2] {
     let (a, b) = WALLS[w];
     let d = sub(b, a);
-    let len = dot(d, d).sqrt();
-    let u = scale(d, 1.0 / len);
+    let u = scale(d, 1.0 / (dot(d, d).sqrt() + f64::MIN_POSITIVE));
     [u[1], -u[0]]
 }
 
@@ -219,15 +228,14 @@ pub(super) fn wall_poly(
     // The closest points of the wall's centre segment and the polygon decide the normal: the
     // wall's normal along its length, the radial direction past its end points, EPA's minimum
     // translation once the polygon crosses the centre line (docs/reference/gym-pusht.md §3).
-    let centre = |bb: &BB| [bb.l * 0.5 + bb.r * 0.5, bb.b * 0.5 + bb.t * 0.5];
-    let cp = gjk::segment_poly(a, b, v, centre(&wall_bb(w)), centre(bb), *id);
+    let cp = gjk::segment_poly(a, b, v, &wall_bb(w), bb, *id);
     *id = cp.id;
     let n = cp.n;
     if cp.d - WALL_RADIUS - 0.0 > 0.0 {
         return None;
     }
     // Support edge of the segment along n (Chipmunk's SupportEdgeForSegment), with endpoint ids.
-    let ((e1a, ka), (e1b, kb)) = if dot(wall_tn(w), n) > 0.0 {
+    let ((e1a, ka), (e1b, kb)) = if dot(WALL_TN[w], n) > 0.0 {
         ((a, 0u8), (b, 1u8))
     } else {
         ((b, 1), (a, 0))
@@ -287,4 +295,17 @@ pub(super) fn wall_poly(
 /// `CP_HASH_PAIR` of the two feature hashes.
 pub(super) fn kb_key(seg_end: u8, vertex: usize) -> u8 {
     seg_end * 8 + vertex as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_normal_table_is_chipmunks() {
+        for w in 0..4 {
+            let (got, want) = (WALL_TN[w], wall_tn(w));
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "wall {w}");
+        }
+    }
 }

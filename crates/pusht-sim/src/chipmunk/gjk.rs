@@ -8,14 +8,15 @@
 //! the minimum translation that EPA finds on the Minkowski difference. This module follows
 //! `cpCollision.c` (Chipmunk 7.0.3 as pymunk 6.11 builds it) operation for operation, including
 //! the starting simplex cached from the previous step (`cpCollisionID`), so that the normal, the
-//! distance and hence the contacts agree with pymunk to the last bit
-//! (`docs/reference/gym-pusht.md` §3).
+//! distance and hence the contacts are Chipmunk's, rounding included (an axis-aligned normal
+//! comes out as 1 − ε where Chipmunk's does; `docs/reference/gym-pusht.md` §3).
 
+use super::bbtree::BB;
 use super::collide::{add, dot, fmax, fmin, scale, sub};
 
 const MAX_GJK_ITERATIONS: u32 = 30;
 const MAX_EPA_ITERATIONS: u32 = 30;
-/// EPA inserts at most one point per iteration into a starting triangle.
+/// EPA hull capacity: it inserts at most one point per iteration into a starting triangle.
 const HULL: usize = 3 + MAX_EPA_ITERATIONS as usize;
 
 /// A point of the Minkowski difference polygon − segment and the ids of its support points
@@ -149,9 +150,9 @@ fn closest_dist(v0: [f64; 2], v1: [f64; 2]) -> f64 {
     dot(p, p)
 }
 
-/// `ClosestPointsNew`: the closest points given the closest Minkowski edge.
-fn closest_points(v0: &Minkowski, v1: &Minkowski) -> ClosestPoints {
-    let t = closest_t(v0.ab, v1.ab);
+/// `ClosestPointsNew`: the closest points given the closest Minkowski edge and its
+/// `t = closest_t(v0.ab, v1.ab)`.
+fn closest_points(v0: &Minkowski, v1: &Minkowski, t: f64) -> ClosestPoints {
     let p = lerp_t(v0.ab, v1.ab, t);
     let id = (v0.id & 0xFFFF) << 16 | (v1.id & 0xFFFF);
     let n = normalize(rperp(sub(v1.ab, v0.ab)));
@@ -169,52 +170,66 @@ fn closest_points(v0: &Minkowski, v1: &Minkowski) -> ClosestPoints {
     }
 }
 
-/// `EPARecurse` as a loop over two hull buffers.
+/// `EPARecurse` as a loop. The hull is kept as indices `k` into the eight Minkowski points
+/// (segment end `k / 4`, polygon vertex `k % 4`), whose differences are computed once, exactly as
+/// `MinkowskiPointNew` computes them.
+#[inline(never)]
 fn epa(ctx: &Shapes, v0: Minkowski, v1: Minkowski, v2: Minkowski) -> ClosestPoints {
-    let mut hull = [Minkowski::default(); HULL];
-    let mut next = [Minkowski::default(); HULL];
-    hull[..3].copy_from_slice(&[v0, v1, v2]);
+    let mut mk = [Minkowski::default(); 8];
+    for (k, m) in mk.iter_mut().enumerate() {
+        *m = minkowski(
+            ctx.seg_point((k / 4) as u32),
+            ctx.poly_point((k % 4) as u32),
+        );
+    }
+    let index = |m: &Minkowski| ((m.id >> 8) * 4 + (m.id & 0xFF)) as u8;
+    let mut bufs = [[0u8; HULL]; 2];
+    bufs[0][..3].copy_from_slice(&[index(&v0), index(&v1), index(&v2)]);
     let mut count = 3;
     let mut iteration = 1;
+    let mut cur = 0;
     loop {
+        let [a, b] = &mut bufs;
+        let (hull, next) = if cur == 0 { (a, b) } else { (b, a) };
+        let ab = |i: usize| mk[hull[i] as usize].ab;
         let mut mini = 0;
         let mut min_dist = f64::INFINITY;
         let mut i = count - 1;
         for j in 0..count {
-            let d = closest_dist(hull[i].ab, hull[j].ab);
+            let d = closest_dist(ab(i), ab(j));
             if d < min_dist {
                 min_dist = d;
                 mini = i;
             }
             i = j;
         }
-        let v0 = hull[mini];
-        let v1 = hull[(mini + 1) % count];
+        let v0 = mk[hull[mini] as usize];
+        let v1 = mk[hull[(mini + 1) % count] as usize];
         let p = ctx.support(perp(sub(v1.ab, v0.ab)));
         let duplicate = p.id == v0.id || p.id == v1.id;
         if duplicate || !point_greater(v0.ab, v1.ab, p.ab) || iteration >= MAX_EPA_ITERATIONS {
-            return closest_points(&v0, &v1);
+            return closest_points(&v0, &v1, closest_t(v0.ab, v1.ab));
         }
         // Rebuild the convex hull with p inserted after the closest edge.
-        next[0] = p;
+        next[0] = index(&p);
         let mut count2 = 1;
         for i in 0..count {
-            let index = (mini + 1 + i) % count;
-            let h0 = next[count2 - 1].ab;
-            let h1 = hull[index].ab;
+            let at = (mini + 1 + i) % count;
+            let h0 = mk[next[count2 - 1] as usize].ab;
+            let h1 = ab(at);
             let h2 = if i + 1 < count {
-                hull[(index + 1) % count].ab
+                ab((at + 1) % count)
             } else {
                 p.ab
             };
             if point_greater(h0, h2, h1) {
-                next[count2] = hull[index];
+                next[count2] = hull[at];
                 count2 += 1;
             }
         }
-        std::mem::swap(&mut hull, &mut next);
         count = count2;
         iteration += 1;
+        cur ^= 1;
     }
 }
 
@@ -223,7 +238,7 @@ fn gjk_loop(ctx: &Shapes, mut v0: Minkowski, mut v1: Minkowski) -> ClosestPoints
     let mut iteration = 1;
     loop {
         if iteration > MAX_GJK_ITERATIONS {
-            return closest_points(&v0, &v1);
+            return closest_points(&v0, &v1, closest_t(v0.ab, v1.ab));
         }
         if point_greater(v1.ab, v0.ab, [0.0; 2]) {
             // The origin is behind the axis: flip and try again.
@@ -242,7 +257,7 @@ fn gjk_loop(ctx: &Shapes, mut v0: Minkowski, mut v1: Minkowski) -> ClosestPoints
             return epa(ctx, v0, p, v1);
         }
         if check_axis(v0.ab, v1.ab, p.ab, n) {
-            return closest_points(&v0, &v1);
+            return closest_points(&v0, &v1, t);
         }
         if closest_dist(v0.ab, p.ab) < closest_dist(p.ab, v1.ab) {
             v1 = p;
@@ -253,14 +268,19 @@ fn gjk_loop(ctx: &Shapes, mut v0: Minkowski, mut v1: Minkowski) -> ClosestPoints
     }
 }
 
+/// `cpBBCenter`.
+fn centre(bb: &BB) -> [f64; 2] {
+    [bb.l * 0.5 + bb.r * 0.5, bb.b * 0.5 + bb.t * 0.5]
+}
+
 /// `GJK` for segment `ta tb` against the polygon `verts`. `id` is the simplex cached from the
-/// last step (0: none, start from the axis between the bounding-box centres `seg_c`, `poly_c`).
+/// last step (0: none, start from the axis between the centres of the boxes `seg_bb`, `poly_bb`).
 pub(super) fn segment_poly(
     ta: [f64; 2],
     tb: [f64; 2],
     verts: &[[f64; 2]; 4],
-    seg_c: [f64; 2],
-    poly_c: [f64; 2],
+    seg_bb: &BB,
+    poly_bb: &BB,
     id: u32,
 ) -> ClosestPoints {
     let ctx = Shapes { ta, tb, verts };
@@ -273,8 +293,70 @@ pub(super) fn segment_poly(
             minkowski(ctx.seg_point((id >> 8) & 0xFF), ctx.poly_point(id & 0xFF)),
         )
     } else {
-        let axis = perp(sub(seg_c, poly_c));
+        let axis = perp(sub(centre(seg_bb), centre(poly_bb)));
         (ctx.support(axis), ctx.support(neg(axis)))
     };
     gjk_loop(&ctx, v0, v1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bb(v: &[[f64; 2]]) -> BB {
+        let f = |i: usize, m: fn(f64, f64) -> f64, s: f64| v.iter().fold(s, |a, p| m(a, p[i]));
+        BB {
+            l: f(0, f64::min, f64::INFINITY),
+            b: f(1, f64::min, f64::INFINITY),
+            r: f(0, f64::max, f64::NEG_INFINITY),
+            t: f(1, f64::max, f64::NEG_INFINITY),
+        }
+    }
+
+    fn closest(ta: [f64; 2], tb: [f64; 2], verts: &[[f64; 2]; 4], id: u32) -> ClosestPoints {
+        let seg = bb(&[ta, tb]);
+        segment_poly(ta, tb, verts, &seg, &bb(verts), id)
+    }
+
+    #[test]
+    fn past_a_walls_end_the_normal_is_radial() {
+        // Right wall (506, 5)–(506, 506); a diamond whose corner (505, 507) is past its lower end.
+        let verts = [
+            [485.0, 507.0],
+            [495.0, 497.0],
+            [505.0, 507.0],
+            [495.0, 517.0],
+        ];
+        let cp = closest([506.0, 5.0], [506.0, 506.0], &verts, 0);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(
+            (cp.n[0] + h).abs() < 1e-12 && (cp.n[1] - h).abs() < 1e-12,
+            "{:?}",
+            cp.n
+        );
+        assert!((cp.d - 2f64.sqrt()).abs() < 1e-12, "{}", cp.d);
+    }
+
+    #[test]
+    fn across_the_centre_line_epa_gives_the_wall_normal_and_the_depth() {
+        // Left wall (5, 506)–(5, 5); a square reaching 5 px past its centre line.
+        let verts = [[0.0, 200.0], [30.0, 200.0], [30.0, 230.0], [0.0, 230.0]];
+        let cp = closest([5.0, 506.0], [5.0, 5.0], &verts, 0);
+        assert!(cp.n[0] > 1.0 - 1e-15 && cp.n[1] == 0.0, "{:?}", cp.n);
+        assert!((cp.d + 5.0).abs() < 1e-12, "{}", cp.d);
+    }
+
+    #[test]
+    fn the_cached_simplex_restarts_at_the_same_answer() {
+        let cases = [
+            [[8.0, 100.0], [60.0, 90.0], [70.0, 140.0], [15.0, 150.0]],
+            [[2.0, 300.0], [40.0, 290.0], [50.0, 330.0], [9.0, 340.0]],
+        ];
+        for verts in cases {
+            let fresh = closest([5.0, 506.0], [5.0, 5.0], &verts, 0);
+            assert_ne!(fresh.id, 0);
+            let again = closest([5.0, 506.0], [5.0, 5.0], &verts, fresh.id);
+            assert_eq!((again.n, again.d, again.id), (fresh.n, fresh.d, fresh.id));
+        }
+    }
 }
