@@ -130,13 +130,9 @@ fn chipmunk_engine_matches_wall_corner_and_overlap_cases() {
             "{name}: first observation off by {}",
             rep.init_err
         );
-        // Closed-loop random pushing spins the block through unstable contacts: rounding-level
-        // differences grow there, so only its first 40 steps are held to the tight bound.
-        let n = if name == "random_push" {
-            40
-        } else {
-            rep.errors.len()
-        };
+        // All steps, closed-loop random pushing included (it parted by 0.9 px before the walls got
+        // Chipmunk's capsule normals and collision bias, docs/reference/gym-pusht.md §3).
+        let n = rep.errors.len();
         let (px, rad) = max_err(&rep.errors[..n]);
         assert!(
             px < 1e-3 && rad < 1e-5,

@@ -36,6 +36,14 @@ pub fn reference_rollouts() -> Vec<Value> {
         .clone()
 }
 
+/// The committed gym-pusht wall squeezes (`scripts/pusht_wall_squeezes.py`).
+pub fn wall_squeezes() -> Vec<Value> {
+    load(&reference_path("wall_squeezes.json"))["rollouts"]
+        .as_array()
+        .unwrap()
+        .clone()
+}
+
 pub fn f64s<const N: usize>(v: &Value) -> [f64; N] {
     let xs: Vec<f64> = serde_json::from_value(v.clone()).unwrap();
     xs.try_into()
