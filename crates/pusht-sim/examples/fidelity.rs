@@ -1,5 +1,5 @@
-//! Replays gym-pusht's golden rollouts (and the committed wall/corner/overlap rollouts) and prints
-//! the block error table: per rollout, the largest error over the first 20 steps, and the median
+//! Replays gym-pusht's golden rollouts (and the committed wall/corner/overlap and wall-squeeze
+//! rollouts) and prints the block error table: per rollout, the largest error over the first 20 steps, and the median
 //! and largest error over all steps (position of the body origin in px, angle in rad).
 //!
 //! `cargo run --release -p pusht-sim --example fidelity [-- PATH/golden_rollouts.json]`
@@ -99,6 +99,10 @@ fn main() {
     rollouts.extend(load(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/reference_rollouts.json"
+    )));
+    rollouts.extend(load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/wall_squeezes.json"
     )));
     let base = EnvParams::default();
     table("engine = chipmunk (default)", &base, &rollouts);

@@ -48,21 +48,27 @@
 //! # Fidelity
 //!
 //! Replaying gym-pusht's golden rollouts (`tests/data/golden_rollouts.json`, 6 × 300 scripted
-//! steps) and the committed wall/corner/overlap rollouts (`tests/data`, made by
-//! `scripts/pusht_reference_rollouts.py`), block error = distance between body origins (px) and
-//! angle difference (rad); reproduce with `cargo run --release -p pusht-sim --example fidelity`:
+//! steps), the committed wall/corner/overlap rollouts (`scripts/pusht_reference_rollouts.py`) and
+//! the wall squeezes (`scripts/pusht_wall_squeezes.py`: the T pressed into each wall by stem and
+//! bar, into each corner, noisy pushing, up to 219 px past a wall), block error = distance between
+//! body origins (px) and angle difference (rad); reproduce with
+//! `cargo run --release -p pusht-sim --example fidelity`:
 //!
 //! | rollout | first 20 steps, max | all steps, median | all steps, max |
 //! |---|---|---|---|
-//! | golden seeds 100000–100005 (Chipmunk engine) | ≤ 1.3e-7 px | ≤ 6.5e-8 px | ≤ 5.6e-7 px, 2.3e-9 rad |
-//! | walls, corner, slide, overlap, concave corner, exact order (Chipmunk) | ≤ 2.3e-6 px | ≤ 2.1e-6 px | ≤ 1.0e-5 px |
-//! | closed-loop random pushing, 120 steps (Chipmunk) | 1.5e-6 px | 2.2e-4 px | 0.88 px |
+//! | golden seeds 100000–100005 (Chipmunk engine) | ≤ 5.7e-14 px | ≤ 1.1e-13 px | ≤ 1.2e-12 px, 1.1e-14 rad |
+//! | walls, corner, slide, overlap, concave corner, exact order (Chipmunk) | ≤ 4.3e-13 px | ≤ 4.2e-13 px | ≤ 1.1e-12 px |
+//! | closed-loop random pushing, 120 steps (Chipmunk) | 1.3e-13 px | 2.6e-11 px | 1.0e-7 px |
+//! | 18 wall squeezes, 60–150 steps (Chipmunk; the file rounds states to 1e-9) | ≤ 1.6e-9 px | ≤ 1.6e-9 px | ≤ 1.5e-8 px |
 //! | golden seeds (rapier engine) | ≤ 0.56 px, 0.003 rad | ≤ 0.29 px | ≤ 2.2 px |
 //!
 //! The agent is exact (pure kinematics with pymunk's operation order), resets match the 56
 //! diffusion_policy evaluation starts exactly, and coverage matches shapely to 3e-15. Pushes
 //! through the centre of gravity are unstable equilibria, so rounding-level differences can grow
-//! in long closed-loop rollouts (the random-push row): long-horizon agreement is statistical.
+//! in long closed-loop rollouts: long-horizon agreement is statistical. Measured over 50
+//! closed-loop gym-pusht episodes of 300 steps (49 of them pressing the T into a wall), all 50 stay
+//! within 1 px of gym-pusht, while gym-pusht replaying its own actions moved by 1e-7 px keeps 49
+//! (`crates/py/tests/test_fidelity.py`).
 //!
 //! # Numbers at the boundary: `f64` in, `f32` for learning
 //!
