@@ -66,6 +66,18 @@ struct Contact {
     key: u8,
 }
 
+/// One contact as the solver iterates it: the arbiter's normal and shape-a velocity copied in.
+#[derive(Clone, Copy, Debug, Default)]
+struct Row {
+    r2: [f64; 2],
+    n: [f64; 2],
+    va: [f64; 2],
+    n_mass: f64,
+    bias: f64,
+    j_bias: f64,
+    jn_acc: f64,
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 enum ArbState {
     #[default]
@@ -345,34 +357,57 @@ impl Space {
             }
         }
 
-        // 7. Sequential impulses. The block's velocities live in locals during the iterations
-        // (same operations and order as Chipmunk; only kept in registers).
+        // 7. Sequential impulses over the active contacts gathered in solve order into one flat
+        // list (the block's velocities live in locals; same operations and order as Chipmunk).
+        let mut rows = [Row::default(); 2 * PAIRS];
+        let mut n_rows = 0;
+        for &pair in &self.active[..self.n_active] {
+            let pair = pair as usize;
+            let arb = &self.arbiters[pair];
+            let va = if pair < 2 { agent_v } else { [0.0; 2] };
+            for con in &arb.contacts[..arb.count] {
+                rows[n_rows] = Row {
+                    r2: con.r2,
+                    n: arb.n,
+                    va,
+                    n_mass: con.n_mass,
+                    bias: con.bias,
+                    j_bias: con.j_bias,
+                    jn_acc: con.jn_acc,
+                };
+                n_rows += 1;
+            }
+        }
+        let rows = &mut rows[..n_rows];
         let (mut v, mut w, mut v_bias, mut w_bias) = (b.v, b.w, b.v_bias, b.w_bias);
         let mut n_points = 0u32;
         for _ in 0..ITERATIONS {
-            for &pair in &self.active[..self.n_active] {
-                let pair = pair as usize;
-                let arb = &mut self.arbiters[pair];
-                let va = if pair < 2 { agent_v } else { [0.0; 2] };
-                let n = arb.n;
-                for con in &mut arb.contacts[..arb.count] {
-                    let vb2 = add(v_bias, scale(perp(con.r2), w_bias));
-                    let vr = sub(add(v, scale(perp(con.r2), w)), va);
-                    let vbn = dot(vb2, n);
-                    let vrn = dot(vr, n);
-                    let jbn = (con.bias - vbn) * con.n_mass;
-                    let jbn_old = con.j_bias;
-                    con.j_bias = fmax(jbn_old + jbn, 0.0);
-                    let jn = -vrn * con.n_mass;
-                    let jn_old = con.jn_acc;
-                    con.jn_acc = fmax(jn_old + jn, 0.0);
-                    let jb = scale(n, con.j_bias - jbn_old);
-                    v_bias = add(v_bias, scale(jb, m_inv));
-                    w_bias += i_inv * cross(con.r2, jb);
-                    let j = scale(n, con.jn_acc - jn_old);
-                    v = add(v, scale(j, m_inv));
-                    w += i_inv * cross(con.r2, j);
-                }
+            for con in rows.iter_mut() {
+                let n = con.n;
+                let vb2 = add(v_bias, scale(perp(con.r2), w_bias));
+                let vr = sub(add(v, scale(perp(con.r2), w)), con.va);
+                let vbn = dot(vb2, n);
+                let vrn = dot(vr, n);
+                let jbn = (con.bias - vbn) * con.n_mass;
+                let jbn_old = con.j_bias;
+                con.j_bias = fmax(jbn_old + jbn, 0.0);
+                let jn = -vrn * con.n_mass;
+                let jn_old = con.jn_acc;
+                con.jn_acc = fmax(jn_old + jn, 0.0);
+                let jb = scale(n, con.j_bias - jbn_old);
+                v_bias = add(v_bias, scale(jb, m_inv));
+                w_bias += i_inv * cross(con.r2, jb);
+                let j = scale(n, con.jn_acc - jn_old);
+                v = add(v, scale(j, m_inv));
+                w += i_inv * cross(con.r2, j);
+            }
+        }
+        let mut k = 0;
+        for &pair in &self.active[..self.n_active] {
+            let arb = &mut self.arbiters[pair as usize];
+            for con in &mut arb.contacts[..arb.count] {
+                (con.j_bias, con.jn_acc) = (rows[k].j_bias, rows[k].jn_acc);
+                k += 1;
             }
         }
         (b.v, b.w, b.v_bias, b.w_bias) = (v, w, v_bias, w_bias);
