@@ -2,9 +2,10 @@
 //!
 //! Reference data: `tests/data/wall_squeezes.json` (18 rollouts of 60–150 steps made by
 //! `scripts/pusht_wall_squeezes.py`, see `tests/data/README.md`): each wall pressed by the stem and
-//! by the bar, the four corners, noisy-policy-like pushing with the official noise's 5-step
-//! offsets, and two closed-loop probes that drove the T up to 219 px past a wall. Every step is
-//! held to the golden rollouts' tolerance (1e-3 px, 1e-5 rad), the agent to the file's rounding.
+//! by the bar, a T corner driven into each world corner, noisy-policy-like pushing with the
+//! official noise's 5-step offsets, and two closed-loop probes that drove the T up to 219 px past
+//! a wall. Every step is held to the golden rollouts' tolerance (1e-3 px, 1e-5 rad), the agent to
+//! the file's rounding.
 
 mod common;
 
@@ -37,7 +38,6 @@ fn wall_squeezes_match_gym_pusht() {
             "{name}: first observation off by {init_err}"
         );
         let (mut px, mut rad, mut same) = (0.0f64, 0.0f64, 0);
-        let mut first = None;
         let steps = steps(r);
         for (k, (a, g)) in actions(r).iter().zip(steps).enumerate() {
             let st = env.step(*a).unwrap();
@@ -47,14 +47,15 @@ fn wall_squeezes_match_gym_pusht() {
             assert!(agent <= 1e-9, "{name} step {k}: agent off by {agent}");
             px = px.max((s[2] - gs[2]).hypot(s[3] - gs[3]));
             rad = rad.max(angle_diff(s[4], gs[4]));
-            if !(px < 1e-3 && rad < 1e-5) && first.is_none() {
-                first = Some(k);
-            }
+            assert!(
+                px < 1e-3 && rad < 1e-5,
+                "{name} step {k}: block {px} px {rad} rad from gym-pusht"
+            );
             same += usize::from(u64::from(st.n_contacts) == g["n_contacts_raw"].as_u64().unwrap());
         }
         // A contact at distance ~0 is counted or not by rounding: most steps agree, not all.
         assert!(
-            true || same * 10 >= steps.len() * 9,
+            same * 10 >= steps.len() * 9,
             "{name}: n_contacts agree on {same}/{} steps",
             steps.len()
         );
