@@ -7,7 +7,8 @@
 //! 1. integrate positions: block `p += (v + v_bias)·dt`, `a += (w + w_bias)·dt` (the velocity
 //!    solved in the *previous* substep), bias velocities reset; the agent is moved by the caller;
 //! 2. narrow phase at the new positions: disk–polygon (closest point, one contact) and
-//!    segment–polygon (the polygon's support edge against a wall of radius 2, up to two contacts);
+//!    segment–polygon (GJK / EPA between the wall's centre segment and the polygon for the normal,
+//!    then the polygon's support edge against a wall of radius 2, up to two contacts);
 //! 3. arbiter update: contacts keep the accumulated impulse of the contact with the same feature
 //!    key in the cached arbiter (kept for `collision_persistence = 3` steps);
 //! 4. pre-step: effective mass `1/k`, bias `−β·min(0, dist + slop)/dt` with `slop = 0.1`,
@@ -19,10 +20,14 @@
 //! Contact pairs are found and solved in Chipmunk's order, which its `cpBBTree` broad phase
 //! determines (see [`bbtree`]); it matters as soon as two contacts are active at once.
 //! Disk–polygon closest points are computed in closed form (Chipmunk uses GJK/EPA; the results
-//! agree to rounding); wall contacts follow Chipmunk's `ContactPoints` clipping exactly.
+//! agree to rounding). Wall contacts run Chipmunk's GJK / EPA ([`gjk`], with the simplex cached
+//! per broad-phase pair) and `ContactPoints` clipping operation for operation: a wall is a capsule,
+//! and where a T corner is squeezed past a wall's end its normal is radial, not the wall's
+//! (`docs/reference/gym-pusht.md` §3).
 
 mod bbtree;
 mod collide;
+mod gjk;
 
 use crate::geometry::{BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose};
 use bbtree::{AGENT, BAR, BBTree, STEM};
@@ -38,9 +43,10 @@ const ITERATIONS: usize = 10;
 /// Steps an arbiter stays cached after its last contact (`collisionPersistence`).
 const PERSISTENCE: u64 = 3;
 
-/// `collisionBias = (1 − 0.1f)^60` (pymunk's default, with Chipmunk's float literal).
+/// `collisionBias = cpfpow(1.0f - 0.1f, 60.0f)`: the base is a C `float` subtraction (0.9f, not
+/// 1 − (double)0.1f), raised to the 60th power in `double` (pymunk reports 0.0017970074436457143).
 fn collision_bias() -> f64 {
-    (1.0 - 0.1f32 as f64).powf(60.0)
+    f64::from(1.0f32 - 0.1f32).powf(60.0)
 }
 
 /// Number of shape pairs that can collide: agent with bar and stem, then 4 walls × 2 polygons.
@@ -58,6 +64,18 @@ struct Contact {
     jn_acc: f64,
     /// Feature key for warm starting (Chipmunk's contact hash).
     key: u8,
+}
+
+/// One contact as the solver iterates it: the arbiter's normal and shape-a velocity copied in.
+#[derive(Clone, Copy, Debug, Default)]
+struct Row {
+    r2: [f64; 2],
+    n: [f64; 2],
+    va: [f64; 2],
+    n_mass: f64,
+    bias: f64,
+    j_bias: f64,
+    jn_acc: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -184,7 +202,7 @@ impl Space {
         let bbs = [circle_bb(agent), poly_bb(&verts[0]), poly_bb(&verts[1])];
         let bv = self.block.v;
         self.tree
-            .reindex_query(bbs, [agent_v, bv, bv], &mut |_, _| {});
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |_, _, _| {});
     }
 
     /// One `cpSpaceStep(dt)`. The agent has already been moved to `agent` (kinematic position
@@ -214,12 +232,12 @@ impl Space {
         // 2.–3. Broad phase in Chipmunk's order, narrow phase, arbiter update.
         let bbs = [circle_bb(agent), poly_bb(&verts[0]), poly_bb(&verts[1])];
         let bv = self.block.v;
-        let mut visits = [(0u8, 0u8); 32];
+        let mut visits = [(0u8, 0u8, 0u8); 32];
         let mut n_visits = 0;
         self.tree
-            .reindex_query(bbs, [agent_v, bv, bv], &mut |x, y| {
+            .reindex_query(bbs, [agent_v, bv, bv], &mut |x, y, slot| {
                 if n_visits < visits.len() {
-                    visits[n_visits] = (x, y);
+                    visits[n_visits] = (x, y, slot);
                     n_visits += 1;
                 }
             });
@@ -231,7 +249,7 @@ impl Space {
             w => wall_bb(w as usize),
         };
         self.n_active = 0;
-        for &(x, y) in &visits[..n_visits] {
+        for &(x, y, slot) in &visits[..n_visits] {
             let (lo, hi) = (x.min(y), x.max(y));
             // Agent–wall pairs have two infinite masses and bar–stem share a body: never solved.
             let pair = match (lo, hi) {
@@ -251,7 +269,10 @@ impl Space {
                 circle_poly(agent, &t, origin, pair)
             } else {
                 let k = (pair - 2) % 2;
-                wall_poly((pair - 2) / 2, &verts[k], &planes[k])
+                let mut id = self.tree.pair_id(slot);
+                let hit = wall_poly((pair - 2) / 2, &verts[k], &planes[k], &bbs[1 + k], &mut id);
+                self.tree.set_pair_id(slot, id);
+                hit
             };
             let Some(hit) = hit else { continue };
             let a_pos = if pair < 2 { agent } else { [0.0; 2] };
@@ -336,34 +357,57 @@ impl Space {
             }
         }
 
-        // 7. Sequential impulses. The block's velocities live in locals during the iterations
-        // (same operations and order as Chipmunk; only kept in registers).
+        // 7. Sequential impulses over the active contacts gathered in solve order into one flat
+        // list (the block's velocities live in locals; same operations and order as Chipmunk).
+        let mut rows = [Row::default(); 2 * PAIRS];
+        let mut n_rows = 0;
+        for &pair in &self.active[..self.n_active] {
+            let pair = pair as usize;
+            let arb = &self.arbiters[pair];
+            let va = if pair < 2 { agent_v } else { [0.0; 2] };
+            for con in &arb.contacts[..arb.count] {
+                rows[n_rows] = Row {
+                    r2: con.r2,
+                    n: arb.n,
+                    va,
+                    n_mass: con.n_mass,
+                    bias: con.bias,
+                    j_bias: con.j_bias,
+                    jn_acc: con.jn_acc,
+                };
+                n_rows += 1;
+            }
+        }
+        let rows = &mut rows[..n_rows];
         let (mut v, mut w, mut v_bias, mut w_bias) = (b.v, b.w, b.v_bias, b.w_bias);
         let mut n_points = 0u32;
         for _ in 0..ITERATIONS {
-            for &pair in &self.active[..self.n_active] {
-                let pair = pair as usize;
-                let arb = &mut self.arbiters[pair];
-                let va = if pair < 2 { agent_v } else { [0.0; 2] };
-                let n = arb.n;
-                for con in &mut arb.contacts[..arb.count] {
-                    let vb2 = add(v_bias, scale(perp(con.r2), w_bias));
-                    let vr = sub(add(v, scale(perp(con.r2), w)), va);
-                    let vbn = dot(vb2, n);
-                    let vrn = dot(vr, n);
-                    let jbn = (con.bias - vbn) * con.n_mass;
-                    let jbn_old = con.j_bias;
-                    con.j_bias = fmax(jbn_old + jbn, 0.0);
-                    let jn = -vrn * con.n_mass;
-                    let jn_old = con.jn_acc;
-                    con.jn_acc = fmax(jn_old + jn, 0.0);
-                    let jb = scale(n, con.j_bias - jbn_old);
-                    v_bias = add(v_bias, scale(jb, m_inv));
-                    w_bias += i_inv * cross(con.r2, jb);
-                    let j = scale(n, con.jn_acc - jn_old);
-                    v = add(v, scale(j, m_inv));
-                    w += i_inv * cross(con.r2, j);
-                }
+            for con in rows.iter_mut() {
+                let n = con.n;
+                let vb2 = add(v_bias, scale(perp(con.r2), w_bias));
+                let vr = sub(add(v, scale(perp(con.r2), w)), con.va);
+                let vbn = dot(vb2, n);
+                let vrn = dot(vr, n);
+                let jbn = (con.bias - vbn) * con.n_mass;
+                let jbn_old = con.j_bias;
+                con.j_bias = fmax(jbn_old + jbn, 0.0);
+                let jn = -vrn * con.n_mass;
+                let jn_old = con.jn_acc;
+                con.jn_acc = fmax(jn_old + jn, 0.0);
+                let jb = scale(n, con.j_bias - jbn_old);
+                v_bias = add(v_bias, scale(jb, m_inv));
+                w_bias += i_inv * cross(con.r2, jb);
+                let j = scale(n, con.jn_acc - jn_old);
+                v = add(v, scale(j, m_inv));
+                w += i_inv * cross(con.r2, j);
+            }
+        }
+        let mut k = 0;
+        for &pair in &self.active[..self.n_active] {
+            let arb = &mut self.arbiters[pair as usize];
+            for con in &mut arb.contacts[..arb.count] {
+                (con.j_bias, con.jn_acc) = (rows[k].j_bias, rows[k].jn_acc);
+                k += 1;
             }
         }
         (b.v, b.w, b.v_bias, b.w_bias) = (v, w, v_bias, w_bias);
