@@ -19,20 +19,12 @@
 use crate::chipmunk::{Block, Space};
 use crate::coverage::{coverage, is_success, reward};
 use crate::error::{Result, check_finite};
-use crate::geometry::{BLOCK_COG, Pose, keypoints, vertices, wrap_angle};
+use crate::geometry::{BLOCK_COG, Pose, keypoints, needs_solve, vertices, wrap_angle};
 use crate::legacy_rng::LegacyRng;
 use crate::params::{ContactTiming, Engine, EnvParams, ValidEnvParams};
-use crate::rapier_engine::{RapierBlock, integration_parameters, needs_solve};
+use crate::physics::{DT, KP, KV, SUBSTEPS};
+use crate::rapier_engine::{RapierBlock, integration_parameters};
 use rapier2d::prelude::{IntegrationParameters, PhysicsPipeline};
-
-/// Physics substep (s): 100 Hz, as `sim_hz = 100` in the reference.
-pub const DT: f64 = 0.01;
-/// Substeps per action (10 Hz control).
-pub const SUBSTEPS: usize = 10;
-/// Position gain of the agent's PD controller (`k_p`).
-pub const KP: f64 = 100.0;
-/// Velocity gain of the agent's PD controller (`k_v`).
-pub const KV: f64 = 20.0;
 
 /// How `reset_to_state` places the block (`docs/reference/gym-pusht.md` §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

@@ -131,6 +131,44 @@ pub fn wrap_angle(angle: f64) -> f64 {
     py_mod(angle, std::f64::consts::TAU)
 }
 
+/// Lower bound on the distance from point `p` (world) to the T at `pose` (0 inside).
+///
+/// Exact distance to the union of the two rectangles, computed in the block frame.
+pub fn distance_to_block(p: [f64; 2], pose: &Pose) -> f64 {
+    let (s, c) = pose.angle.sin_cos();
+    let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
+    // Inverse rotation into the local frame.
+    let lx = c * dx + s * dy;
+    let ly = -s * dx + c * dy;
+    let rect = |x0: f64, x1: f64, y0: f64, y1: f64| {
+        let ex = (x0 - lx).max(lx - x1).max(0.0);
+        let ey = (y0 - ly).max(ly - y1).max(0.0);
+        (ex * ex + ey * ey).sqrt()
+    };
+    rect(-60.0, 60.0, 0.0, 30.0).min(rect(-15.0, 15.0, 30.0, 120.0))
+}
+
+/// Whether a contact solve may be needed for a substep: the agent (at `agent`, moving by at most
+/// `travel` px during the substep) can touch the block, or the block is near a wall.
+///
+/// `margin` covers an engine's predictive contacts (rapier's prediction distance) plus slack; outside
+/// it no engine produces a contact constraint, the block stays exactly at rest and skipping the solve
+/// changes nothing (tested bit for bit against the always-solve path).
+pub(crate) fn needs_solve(agent: [f64; 2], travel: f64, block: &Pose, margin: f64) -> bool {
+    if distance_to_block(agent, block) <= AGENT_RADIUS + travel + margin {
+        return true;
+    }
+    // Walls: inner faces at 5 ± 2 and 506 ∓ 2; the T's outline vertices bound its extent.
+    let lo = 5.0 + WALL_RADIUS + margin;
+    let hi = 506.0 - WALL_RADIUS - margin;
+    let (s, c) = block.angle.sin_cos();
+    LOCAL_VERTICES.iter().any(|v| {
+        let x = v[0] * c - v[1] * s + block.x;
+        let y = v[0] * s + v[1] * c + block.y;
+        !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -99,28 +99,27 @@
 #![warn(missing_docs)]
 
 mod chipmunk;
-pub mod coverage;
-pub mod env;
+mod coverage;
+mod env;
 pub mod episode;
-pub mod error;
+mod error;
 pub mod expert;
-pub mod geometry;
-pub mod legacy_rng;
-pub mod params;
+mod geometry;
+mod legacy_rng;
+mod params;
+mod physics;
 mod rapier_engine;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod workload;
 
 pub use coverage::{SUCCESS_THRESHOLD, coverage, coverage_of_vertices, is_success, reward};
-pub use env::{
-    DT, KP, KV, Obs, PushTEnv, ResetOrder, SUBSTEPS, Snapshot, StepResult, legacy_reset_state,
-    placed_pose,
-};
+pub use env::{Obs, PushTEnv, ResetOrder, Snapshot, StepResult, legacy_reset_state, placed_pose};
 pub use error::{Result, SimError};
-pub use geometry::{GOAL_POSE, Pose, keypoints, vertices, wrap_angle};
+pub use geometry::*;
 pub use legacy_rng::LegacyRng;
 pub use params::{ContactTiming, Engine, EnvParams, ValidEnvParams};
+pub use physics::{DT, KP, KV, SUBSTEPS};
 
 #[cfg(feature = "zarr")]
 pub mod dataset;

@@ -6,7 +6,7 @@
 use pusht_sim::EnvParams;
 use pusht_sim::dataset::PushTDataset;
 use pusht_sim::expert::{ExpertParams, generate, replay_dataset, to_dataset};
-use pusht_sim::geometry::{Pose, keypoints};
+use pusht_sim::{Pose, keypoints};
 
 #[test]
 fn generated_demonstrations_replay_with_zero_error() {

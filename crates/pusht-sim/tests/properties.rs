@@ -1,7 +1,7 @@
 //! Property tests of the geometry: coverage bounds and invariances, rigid keypoints.
 
 use proptest::prelude::*;
-use pusht_sim::geometry::{DP_KEYPOINTS_LOCAL, LOCAL_VERTICES};
+use pusht_sim::{DP_KEYPOINTS_LOCAL, LOCAL_VERTICES};
 use pusht_sim::{GOAL_POSE, Pose, coverage, keypoints, vertices};
 use std::f64::consts::TAU;
 

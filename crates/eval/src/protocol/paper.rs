@@ -109,7 +109,7 @@ pub const TABLE2: [Table2Row; 6] = [
 ];
 
 /// The paper's Table 1 entry for (`ah`, `policy`, noise column `col`), if it reports one.
-pub fn table1(ah: usize, policy: &str, col: usize) -> Option<(f64, f64)> {
+pub fn reported_success(ah: usize, policy: &str, col: usize) -> Option<(f64, f64)> {
     TABLE1
         .iter()
         .find(|r| r.ah == ah && r.policy == policy)

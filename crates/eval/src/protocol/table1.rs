@@ -77,7 +77,7 @@ pub fn grid_sensitivity(summaries: &[ConfigSummary]) -> Vec<Table1Line> {
                     let col = paper::NOISE_LEVELS.iter().position(|&n| n == noise);
                     let paper = paper_name
                         .zip(col)
-                        .and_then(|(p, c)| paper::table1(ah, p, c));
+                        .and_then(|(p, c)| paper::reported_success(ah, p, c));
                     Table1Cell {
                         noise,
                         ours: best,

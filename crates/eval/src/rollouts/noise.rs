@@ -45,7 +45,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::rng::{Purpose, keyed};
+use crate::rollouts::rng::{EvalPurpose, keyed};
 
 /// Which noise process perturbs the executed actions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -284,13 +284,13 @@ impl ActionNoise {
 /// The official multiplier of draw `draw` of (`seed`, `episode`): [`draw_multiplier`] from a fresh
 /// generator keyed by the three ([`crate::rollouts::rng::keyed`]).
 pub fn official_multiplier(seed: u64, episode: u64, draw: u64) -> [f64; 2] {
-    draw_multiplier(&mut keyed(seed, episode, Purpose::Noise, draw))
+    draw_multiplier(&mut keyed(seed, episode, EvalPurpose::Noise, draw))
 }
 
 /// The AR(1) innovation ξ ~ N(0, I) of executed step `step` of (`seed`, `episode`), from a fresh
 /// generator keyed by the three.
 pub fn ar1_innovation(seed: u64, episode: u64, step: u64) -> [f64; 2] {
-    let mut rng = keyed(seed, episode, Purpose::Noise, step);
+    let mut rng = keyed(seed, episode, EvalPurpose::Noise, step);
     [
         StandardNormal.sample(&mut rng),
         StandardNormal.sample(&mut rng),

@@ -8,16 +8,16 @@
 //! before it (common random numbers across selectors, [`crate::rollouts::noise`]).
 //!
 //! ```
-//! use eval::rollouts::rng::{stream, Purpose};
+//! use eval::rollouts::rng::{stream, EvalPurpose};
 //! use rand::RngExt;
-//! let a: u64 = stream(1, 7, Purpose::StrongSamples).random();
-//! let b: u64 = stream(1, 7, Purpose::StrongSamples).random();
-//! let c: u64 = stream(1, 7, Purpose::Noise).random();
+//! let a: u64 = stream(1, 7, EvalPurpose::StrongSamples).random();
+//! let b: u64 = stream(1, 7, EvalPurpose::StrongSamples).random();
+//! let c: u64 = stream(1, 7, EvalPurpose::Noise).random();
 //! assert_eq!(a, b);
 //! assert_ne!(a, c);
-//! let d: u64 = eval::rollouts::rng::keyed(1, 7, Purpose::Noise, 3).random();
-//! assert_eq!(d, eval::rollouts::rng::keyed(1, 7, Purpose::Noise, 3).random::<u64>());
-//! assert_ne!(d, eval::rollouts::rng::keyed(1, 7, Purpose::Noise, 4).random::<u64>());
+//! let d: u64 = eval::rollouts::rng::keyed(1, 7, EvalPurpose::Noise, 3).random();
+//! assert_eq!(d, eval::rollouts::rng::keyed(1, 7, EvalPurpose::Noise, 3).random::<u64>());
+//! assert_ne!(d, eval::rollouts::rng::keyed(1, 7, EvalPurpose::Noise, 4).random::<u64>());
 //! ```
 
 use rand::SeedableRng;
@@ -25,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 
 /// What a stream is used for; each purpose gets its own ChaCha stream id.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Purpose {
+pub enum EvalPurpose {
     /// Code sampling of the strong policy.
     StrongSamples = 1,
     /// Code sampling of the weak policy.
@@ -47,7 +47,7 @@ fn mix(mut z: u64) -> u64 {
 }
 
 /// The stream for (`seed`, `episode`, `purpose`).
-pub fn stream(seed: u64, episode: u64, purpose: Purpose) -> ChaCha8Rng {
+pub fn stream(seed: u64, episode: u64, purpose: EvalPurpose) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(mix(mix(seed) ^ episode));
     rng.set_stream(purpose as u64);
     rng
@@ -55,7 +55,7 @@ pub fn stream(seed: u64, episode: u64, purpose: Purpose) -> ChaCha8Rng {
 
 /// A fresh generator for draw `index` of (`seed`, `episode`, `purpose`). The four values are the
 /// 256-bit ChaCha key itself (little-endian words), so distinct tuples never share a key.
-pub fn keyed(seed: u64, episode: u64, purpose: Purpose, index: u64) -> ChaCha8Rng {
+pub fn keyed(seed: u64, episode: u64, purpose: EvalPurpose, index: u64) -> ChaCha8Rng {
     let mut key = [0u8; 32];
     for (w, v) in key
         .chunks_exact_mut(8)

@@ -50,7 +50,7 @@ use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
 use crate::rollouts::records::EpisodeResult;
-use crate::rollouts::rng::{Purpose, stream};
+use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// How episodes are run.
@@ -315,8 +315,8 @@ impl EpisodeRun {
             max_steps: params.max_steps as usize,
             episode,
             env_seed,
-            rng_strong: stream(seed, episode as u64, Purpose::StrongSamples),
-            rng_weak: stream(seed, episode as u64, Purpose::WeakSamples),
+            rng_strong: stream(seed, episode as u64, EvalPurpose::StrongSamples),
+            rng_weak: stream(seed, episode as u64, EvalPurpose::WeakSamples),
             noise: ActionNoise::new(params.noise, ph, seed, episode as u64),
             smoother,
             exec_offsets: vec![[0.0; 2]; ph],

@@ -36,7 +36,7 @@ use crate::error::{EvalError, Result};
 use crate::rollouts::policy::{
     ChunkPolicy, Draw, OBS_DIM, OBS_WINDOW, PolicySamples, Window, draw_batch,
 };
-use crate::rollouts::rng::{Purpose, stream};
+use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// One request line.
@@ -380,8 +380,8 @@ fn new_session(p: &ServeParams, selector: &ValidSelector, name: &str) -> Session
         .fold(0u64, |h, b| h.wrapping_mul(131).wrapping_add(u64::from(b)));
     Session {
         selector: selector.build(),
-        rng_strong: stream(p.seed, episode, Purpose::StrongSamples),
-        rng_weak: stream(p.seed, episode, Purpose::WeakSamples),
+        rng_strong: stream(p.seed, episode, EvalPurpose::StrongSamples),
+        rng_weak: stream(p.seed, episode, EvalPurpose::WeakSamples),
         prior: None,
         s: PolicySamples::default(),
         w: PolicySamples::default(),

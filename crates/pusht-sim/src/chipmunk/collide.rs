@@ -1,8 +1,9 @@
-//! Chipmunk's narrow phase for Push-T's shape pairs, and the vector and box helpers it shares with
-//! the solver: disk–polygon (`CircleToPoly`) and wall–polygon (`SegmentToPoly` + `ContactPoints`).
+//! Chipmunk's narrow phase for Push-T's shape pairs, and the box helpers it shares with the solver:
+//! disk–polygon (`CircleToPoly`) and wall–polygon (`SegmentToPoly` + `ContactPoints`).
 
 use super::bbtree::BB;
 use super::gjk;
+use super::vec2::{add, cross, dot, fmax, fmin, scale, sub};
 use crate::geometry::{AGENT_RADIUS, WALL_RADIUS, WALLS};
 
 /// Local rectangles of the two block polygons: `[x0, x1, y0, y1]` (bar, stem).
@@ -104,40 +105,6 @@ impl Transform {
             self.sin * v[0] + self.cos * v[1],
         ]
     }
-}
-
-#[inline]
-pub(super) fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-#[inline]
-pub(super) fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
-#[inline]
-pub(super) fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] - b[0], a[1] - b[1]]
-}
-#[inline]
-pub(super) fn add(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] + b[0], a[1] + b[1]]
-}
-#[inline]
-pub(super) fn scale(a: [f64; 2], s: f64) -> [f64; 2] {
-    [a[0] * s, a[1] * s]
-}
-#[inline]
-pub(super) fn perp(a: [f64; 2]) -> [f64; 2] {
-    [-a[1], a[0]]
-}
-/// Chipmunk's `cpfmax` / `cpfmin` (plain comparisons, as in C).
-#[inline]
-pub(super) fn fmax(a: f64, b: f64) -> f64 {
-    if a > b { a } else { b }
-}
-#[inline]
-pub(super) fn fmin(a: f64, b: f64) -> f64 {
-    if a < b { a } else { b }
 }
 
 /// Narrow-phase result for one pair: normal (a → block) and up to two contacts

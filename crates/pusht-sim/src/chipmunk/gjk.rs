@@ -12,7 +12,7 @@
 //! comes out as 1 − ε where Chipmunk's does; `docs/reference/gym-pusht.md` §3).
 
 use super::bbtree::BB;
-use super::collide::{add, dot, fmax, fmin, scale, sub};
+use super::vec2::{add, dot, fmax, fmin, scale, sub};
 
 const MAX_GJK_ITERATIONS: u32 = 30;
 const MAX_EPA_ITERATIONS: u32 = 30;

@@ -28,13 +28,12 @@
 mod bbtree;
 mod collide;
 mod gjk;
+mod vec2;
 
 use crate::geometry::{BLOCK_COG, BLOCK_INERTIA, BLOCK_MASS, Pose};
 use bbtree::{AGENT, BAR, BBTree, STEM};
-use collide::{
-    PLANE_N, POLY, Transform, add, circle_bb, circle_poly, cross, dot, fmax, fmin, perp, poly_bb,
-    scale, sub, wall_bb, wall_poly,
-};
+use collide::{PLANE_N, POLY, Transform, circle_bb, circle_poly, poly_bb, wall_bb, wall_poly};
+use vec2::{add, cross, dot, fmax, fmin, perp, scale, sub};
 
 /// Chipmunk's `collisionSlop` as pymunk sets it (`0.1f`, a C float).
 const SLOP: f64 = 0.1f32 as f64;
@@ -176,7 +175,7 @@ impl Space {
             tree,
             stamp: 0,
             prev_dt: 0.0,
-            bias_coef: 1.0 - collision_bias().powf(crate::env::DT),
+            bias_coef: 1.0 - collision_bias().powf(crate::physics::DT),
         }
     }
 
@@ -195,7 +194,7 @@ impl Space {
     /// and keep the broad phase up to date (its state decides the order of later contacts).
     pub fn skip_step(&mut self, agent: [f64; 2], agent_v: [f64; 2]) {
         self.stamp += 1;
-        self.prev_dt = crate::env::DT;
+        self.prev_dt = crate::physics::DT;
         self.n_active = 0;
         let t = self.block.transform();
         let verts: [[[f64; 2]; 4]; 2] = POLY.map(|poly| poly.map(|v| t.point(v)));
@@ -209,7 +208,7 @@ impl Space {
     /// integration) and moves with `agent_v`. Returns the number of solved contact points
     /// (pymunk's per-substep `len(arbiter.contact_point_set.points)` summed over arbiters).
     pub fn step(&mut self, agent: [f64; 2], agent_v: [f64; 2]) -> u32 {
-        let dt = crate::env::DT;
+        let dt = crate::physics::DT;
         // Arbiters solved in the previous step become NORMAL (Chipmunk resets the active list).
         for a in self.arbiters.iter_mut() {
             if a.exists && a.stamp == self.stamp && a.state != ArbState::Cached {
