@@ -11,7 +11,7 @@
 //! * [`checkpoint`]: safetensors files (PyTorch layout and names, config as JSON metadata).
 //!
 //! ```
-//! use vqbet::{Params, Policy, VqBet, data::ObsStats, Samples};
+//! use vqbet::{Params, Policy, data::ObsStats, model::VqBet, Samples};
 //! use rand::SeedableRng;
 //! let cfg = Params::tiny().check().unwrap();
 //! let model = VqBet::<f32>::random(&cfg, ObsStats { min: [0.0; 20], max: [512.0; 20] }, 0);

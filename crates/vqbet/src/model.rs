@@ -5,7 +5,7 @@
 //! frozen. Both parameter sets are flat buffers (see [`params`](crate::params)).
 //!
 //! ```
-//! use vqbet::{Params, VqBet, data::ObsStats};
+//! use vqbet::{Params, data::ObsStats, model::VqBet};
 //! let cfg = Params::tiny().check().unwrap();
 //! let stats = ObsStats { min: [0.0; 20], max: [512.0; 20] };
 //! let model = VqBet::<f32>::random(&cfg, stats, 7);
