@@ -22,6 +22,7 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use vqbet::rng::splitmix64;
 
 /// What a stream is used for; each purpose gets its own ChaCha stream id.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,17 +39,10 @@ pub enum EvalPurpose {
     Bootstrap = 5,
 }
 
-/// SplitMix64 finaliser: spreads (seed, episode) over the 64-bit key space.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// The stream for (`seed`, `episode`, `purpose`).
 pub fn stream(seed: u64, episode: u64, purpose: EvalPurpose) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(mix(mix(seed) ^ episode));
+    // SplitMix64 spreads (seed, episode) over the 64-bit key space.
+    let mut rng = ChaCha8Rng::seed_from_u64(splitmix64(splitmix64(seed) ^ episode));
     rng.set_stream(purpose as u64);
     rng
 }

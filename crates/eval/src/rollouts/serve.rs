@@ -307,34 +307,38 @@ impl<P: ChunkPolicy> Server<P> {
         let mut group: Vec<usize> = (0..items.len()).collect();
         group.sort_by_key(|&i| order[i]);
         let (n, temp) = (p.n_samples, p.temperature);
-        draw_batch(
-            &mut self.strong,
-            temp,
-            &mut items,
-            &group,
-            &mut self.windows,
-            |(w, s)| Draw {
-                window: *w,
-                n,
-                rng: &mut s.rng_strong,
-                out: &mut s.s,
-            },
-        )?;
         let needs_weak = p.config.selector.needs_weak();
-        group.retain(|&i| reqs[order[i]].select && needs_weak);
-        draw_batch(
-            &mut self.weak,
-            temp,
-            &mut items,
-            &group,
-            &mut self.windows,
-            |(w, s)| Draw {
-                window: *w,
-                n,
-                rng: &mut s.rng_weak,
-                out: &mut s.w,
-            },
-        )?;
+        // Strong samples for every request, weak ones for those that select with a contrast selector.
+        for weak in [false, true] {
+            if weak {
+                group.retain(|&i| reqs[order[i]].select && needs_weak);
+            }
+            let policy = if weak {
+                &mut self.weak
+            } else {
+                &mut self.strong
+            };
+            draw_batch(
+                policy,
+                temp,
+                &mut items,
+                &group,
+                &mut self.windows,
+                |(w, s)| {
+                    let (rng, out) = if weak {
+                        (&mut s.rng_weak, &mut s.w)
+                    } else {
+                        (&mut s.rng_strong, &mut s.s)
+                    };
+                    Draw {
+                        window: *w,
+                        n,
+                        rng,
+                        out,
+                    }
+                },
+            )?;
+        }
         drop(items);
         let ph = self.strong.chunk_len();
         let mut out = Vec::with_capacity(reqs.len());
