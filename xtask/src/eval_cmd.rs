@@ -97,6 +97,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         ah: a.ah,
         noise: a.noise,
         selector,
+        temperature: None,
     };
     let noise = if a.gaussian_noise {
         NoiseParams::ar1(a.noise)

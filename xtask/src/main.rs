@@ -14,6 +14,7 @@ mod interrupt;
 mod io;
 mod policy_cmd;
 mod progress;
+mod regime_cmd;
 mod reproduce_cmd;
 mod sampling_args;
 mod sim_cmd;
@@ -57,6 +58,8 @@ enum Cmd {
     ReproduceTable1(reproduce_cmd::ReproduceArgs),
     /// Merge shard result stores into one.
     Merge(reproduce_cmd::MergeArgs),
+    /// Regime study: train and evaluate demonstration / training configurations on one grid
+    Regime(regime_cmd::RegimeArgs),
     /// Repository hygiene checks (same as the tidy test).
     Tidy,
 }
@@ -79,6 +82,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Policy(c) => policy_cmd::run(c),
         Cmd::ReproduceTable1(a) => reproduce_cmd::run(a),
         Cmd::Merge(a) => reproduce_cmd::merge(a),
+        Cmd::Regime(a) => regime_cmd::run(a),
         Cmd::Tidy => tidy_cmd::run(),
     };
     match result {

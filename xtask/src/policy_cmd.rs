@@ -61,6 +61,7 @@ pub fn run(c: PolicyCmd) -> Result<()> {
             ah: a.ah,
             noise: 0.0,
             selector,
+            temperature: None,
         },
         selector: bid::Params::default(),
         n_samples: a.sampling.samples,

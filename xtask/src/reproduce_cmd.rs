@@ -118,13 +118,20 @@ fn load(a: &ReproduceArgs) -> Result<ValidReproduceConfig> {
 }
 
 /// Progress bars per stage, training's bar, and Ctrl-C.
-struct Bars {
+pub(crate) struct Bars {
     train: crate::train_cmd::BarObserver,
     sweep: Mutex<Option<(String, ProgressBar)>>,
 }
 
 impl Bars {
-    fn finish(&self) {
+    pub(crate) fn new() -> Self {
+        Self {
+            train: crate::train_cmd::BarObserver::new(true),
+            sweep: Mutex::new(None),
+        }
+    }
+
+    pub(crate) fn finish(&self) {
         let mut b = self.sweep.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((_, pb)) = b.take() {
             pb.finish_and_clear();
@@ -197,10 +204,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         ..Options::default()
     };
     let t0 = Instant::now();
-    let mut obs = Bars {
-        train: crate::train_cmd::BarObserver::new(true),
-        sweep: Mutex::new(None),
-    };
+    let mut obs = Bars::new();
     let run = eval::reproduce::pipeline::reproduce(&cfg, &a.root, &opts, &mut obs)?;
     obs.finish();
     match run.outcome {
@@ -233,7 +237,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     }
 }
 
-fn git_rev() -> String {
+pub(crate) fn git_rev() -> String {
     std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
         .output()

@@ -24,6 +24,7 @@ fn configs() -> Vec<ValidRun> {
             ah,
             noise: 1.0,
             selector,
+            temperature: None,
         };
         let r = RolloutParams {
             n_samples: 6,
@@ -134,6 +135,7 @@ fn a_zero_batch_is_an_error_naming_it() {
             ah: 1,
             noise: 0.0,
             selector: SelectorSpec::Random,
+            temperature: None,
         },
         &RolloutParams::default(),
         &bid::Params::default(),

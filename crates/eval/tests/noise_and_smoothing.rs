@@ -29,6 +29,7 @@ fn config(ah: usize, noise: f64, selector: SelectorSpec) -> RunConfig {
         ah,
         noise,
         selector,
+        temperature: None,
     }
 }
 

@@ -56,6 +56,7 @@ fn lockstep_records_are_identical_under_every_simd_level() {
             ah,
             noise: 1.0,
             selector,
+            temperature: None,
         };
         ValidRun::new(c, &rollout, &bid::Params::default(), strong.chunk_len()).unwrap()
     })

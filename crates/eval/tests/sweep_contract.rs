@@ -22,6 +22,7 @@ fn spec() -> (Vec<WorkUnit>, Vec<ValidRun>) {
                     ah,
                     noise,
                     selector,
+                    temperature: None,
                 })
             };
             push(SelectorSpec::Random);

@@ -62,6 +62,16 @@ pub struct DataParams {
     pub val_fraction: f64,
     /// Actions are divided by this before the VQ-VAE encoder (and the decoder output multiplied).
     pub act_scale: f64,
+    /// Training-time shift of the 9 block keypoints (px): each phase-2 training window moves them by
+    /// one offset drawn uniformly from `[-obs_shift_px, obs_shift_px]²`, the agent and the actions
+    /// unchanged. The keypoint analogue of the official policy's random-crop image augmentation
+    /// (the crop moves the scene in the image, the agent state and the actions stay). Default 0.
+    #[serde(default)]
+    pub obs_shift_px: f64,
+    /// Training-time Gaussian jitter (px, per coordinate and frame) of every observation of a
+    /// phase-2 training window. Default 0.
+    #[serde(default)]
+    pub obs_jitter_px: f64,
 }
 
 /// Residual VQ-VAE (docs/reference/vqbet.md §1.3).
@@ -229,6 +239,8 @@ impl Params {
                 chunk_len: 5,
                 val_fraction: 0.1,
                 act_scale: 500.0,
+                obs_shift_px: 0.0,
+                obs_jitter_px: 0.0,
             },
             vqvae: VqVaeParams {
                 latent_dim: 512,

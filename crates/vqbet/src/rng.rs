@@ -24,6 +24,8 @@ pub enum Purpose {
     Phase2Shard = 5,
     /// Code sampling for the validation loss.
     Validation = 6,
+    /// Observation augmentation of a phase-2 shard.
+    Augment = 7,
 }
 
 /// The SplitMix64 finaliser: a bijective 64-bit mixer, so distinct keys give distinct seeds. The one

@@ -25,6 +25,7 @@ pub fn stage_record(
             ah,
             noise,
             selector,
+            temperature: None,
         },
         seed,
         first_episode: 0,
@@ -47,6 +48,7 @@ pub fn stage_record(
                 mean_sigma: None,
                 mean_latent_diff: None,
                 noise_size: None,
+                multimodal_share: None,
             })
             .collect(),
     }

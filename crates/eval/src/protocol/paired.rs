@@ -378,6 +378,7 @@ mod tests {
             ah: 1,
             noise: 1.0,
             selector,
+            temperature: None,
         };
         let rec = |c: RunConfig, seed: u64, first: usize, wins: &[bool]| {
             let unit = WorkUnit {
@@ -404,6 +405,7 @@ mod tests {
                         mean_sigma: None,
                         mean_latent_diff: None,
                         noise_size: None,
+                        multimodal_share: None,
                     })
                     .collect(),
             }

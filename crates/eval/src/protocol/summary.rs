@@ -117,6 +117,7 @@ mod tests {
             mean_sigma: tvd.map(f64::tanh),
             mean_latent_diff: None,
             noise_size: None,
+            multimodal_share: None,
         }
     }
 
@@ -126,6 +127,7 @@ mod tests {
             ah: 1,
             noise: 0.0,
             selector: SelectorSpec::Bid,
+            temperature: None,
         };
         let rec = |seed, eps: Vec<EpisodeResult>| {
             let unit = WorkUnit {

@@ -195,6 +195,7 @@ mod tests {
                 ah,
                 noise,
                 selector,
+                temperature: None,
             },
             success_per_seed: vec![mean; 3],
             success_mean: mean,

@@ -3,7 +3,8 @@
 //!
 //! The planning expert runs diffusion_policy's legacy resets of seeds `seed_start .. seed_start +
 //! episodes` (one episode per seed) in parallel; the output depends only on the seeds and the expert
-//! parameters, not on the thread count.
+//! parameters, not on the thread count. [`make_solved_demos`] instead keeps drawing seeds until a
+//! number of episodes reach the goal, so a noisy expert that fails some still yields N demonstrations.
 
 use std::ops::Range;
 use std::path::Path;
@@ -77,6 +78,79 @@ pub fn make_demos(
     }
     let dataset = to_dataset(kept.iter().copied())?;
     Ok(DemoRun { demos, dataset })
+}
+
+/// The most reset seeds [`make_solved_demos`] draws per wanted demonstration.
+pub const SOLVED_SEED_FACTOR: u64 = 4;
+
+/// Runs the expert on seeds `seed_start, seed_start + 1, …` until `wanted` episodes reach the goal or
+/// `SOLVED_SEED_FACTOR × wanted` seeds are spent, and builds the dataset of the first `wanted`
+/// successful ones in seed order. Seeds run in rounds sized by the success rate so far; since each
+/// episode depends only on its seed, the result does not depend on the rounds or the thread count.
+/// Fewer than `wanted` is not an error (the caller reports it); none is.
+pub fn make_solved_demos(
+    params: &ValidExpertParams,
+    seed_start: u64,
+    wanted: usize,
+    threads: usize,
+    on_episode: &(dyn Fn(&Demo) + Sync),
+) -> Result<DemoRun> {
+    let cap = seed_range(seed_start, SOLVED_SEED_FACTOR * wanted as u64)?.end;
+    let mut demos: Vec<Demo> = Vec::new();
+    let mut next = seed_start as u32;
+    loop {
+        let solved = demos.iter().filter(|d| d.success).count();
+        if solved >= wanted || next >= cap {
+            break;
+        }
+        // Enough seeds for the missing ones at the success rate so far (every seed, at first).
+        let rate = if demos.is_empty() {
+            1.0
+        } else {
+            (solved.max(1) as f64 / demos.len() as f64).min(1.0)
+        };
+        let round = (((wanted - solved) as f64 / rate).ceil() as u32).clamp(1, cap - next);
+        demos.extend(generate(params, next..next + round, threads, on_episode)?);
+        next += round;
+    }
+    let kept: Vec<&Demo> = demos.iter().filter(|d| d.success).take(wanted).collect();
+    if kept.is_empty() {
+        return Err(EvalError::Demonstrations(format!(
+            "no episode of {} reached the goal; nothing written",
+            demos.len()
+        )));
+    }
+    // Seeds past the last kept one ran only because rounds are coarse: leave them out of the record.
+    let last = kept.last().map_or(0, |d| d.seed);
+    let full = kept.len() == wanted;
+    let dataset = to_dataset(kept.iter().copied())?;
+    if full {
+        demos.retain(|d| d.seed <= last);
+    }
+    Ok(DemoRun { demos, dataset })
+}
+
+/// Where the facts of the demonstrations at `dataset` are kept: `<dataset stem>.facts.json` beside it.
+pub fn summary_path(dataset: &Path) -> std::path::PathBuf {
+    let stem = dataset
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    dataset.with_file_name(format!("{stem}.facts.json"))
+}
+
+impl DemoRun {
+    /// The facts the regime study reports (diversity left out: it needs extra runs).
+    pub fn facts(&self) -> crate::reproduce::regime::table::DemoFacts {
+        let s = self.summary();
+        crate::reproduce::regime::table::DemoFacts {
+            run: s.episodes,
+            solved: self.dataset.num_episodes(),
+            mean_length: s.length.mean,
+            step_p50_p90: (s.step.p50, s.step.p90),
+            diversity: None,
+        }
+    }
 }
 
 /// Writes `dataset` to `out`, creating its parent folder; an older dataset there stays in place until

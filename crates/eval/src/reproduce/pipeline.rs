@@ -210,12 +210,18 @@ impl<'a> Pipeline<'a> {
             self.obs
                 .message(&format!("[1/6] demonstrations → {}", path.display()));
             let d = &self.cfg.demos;
-            let seeds = demos::seed_range(d.seed_start, d.episodes as u64)?;
             let (n, total) = (AtomicUsize::new(0), d.episodes);
             let o: &dyn Observer = self.obs;
-            let run = demos::make_demos(self.cfg.expert(), seeds, 0, false, &|_| {
-                o.progress("demos", n.fetch_add(1, Ordering::Relaxed) + 1, total);
-            })?;
+            let tick = |_: &pusht_sim::expert::Demo| {
+                let done = n.fetch_add(1, Ordering::Relaxed) + 1;
+                o.progress("demos", done.min(total), total);
+            };
+            let run = if d.solved {
+                demos::make_solved_demos(self.cfg.expert(), d.seed_start, total, 0, &tick)?
+            } else {
+                let seeds = demos::seed_range(d.seed_start, d.episodes as u64)?;
+                demos::make_demos(self.cfg.expert(), seeds, 0, false, &tick)?
+            };
             if run.dataset.num_episodes() < 2 {
                 return Err(EvalError::Demonstrations(format!(
                     "the expert solved only {} of {total} episodes (training holds one out)",
@@ -223,9 +229,14 @@ impl<'a> Pipeline<'a> {
                 )));
             }
             demos::write_dataset(&run.dataset, &path)?;
+            let facts = demos::summary_path(&path);
+            let json = serde_json::to_vec_pretty(&run.facts())
+                .map_err(|e| EvalError::Records(e.to_string()))?;
+            vqbet::files::write_atomic(&facts, &json).map_err(|e| EvalError::io(&facts, e))?;
             self.obs.message(&format!(
-                "      {} / {total} demonstrations solved ({} steps) in {:.1} s",
+                "      {} / {} demonstrations solved ({} steps) in {:.1} s",
                 run.dataset.num_episodes(),
+                run.demos.len(),
                 run.dataset.len(),
                 t.elapsed().as_secs_f64()
             ));

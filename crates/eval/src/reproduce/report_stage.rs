@@ -85,6 +85,7 @@ fn gifs<P: ChunkPolicy>(
                 ah,
                 noise,
                 selector: sel,
+                temperature: None,
             },
             seed: 0,
             first_episode: 0,

@@ -61,6 +61,7 @@ pub fn bench_rollouts<P: ChunkPolicy + Sync>(
         ah: 1,
         noise: 1.0,
         selector: SelectorSpec::TvBid { s: 1.0, bins: 12 },
+        temperature: None,
     };
     let rollout = RolloutParams {
         ah: 1,

@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod lockstep;
+pub mod multimodality;
 pub mod noise;
 pub mod noise_size;
 pub mod policy;

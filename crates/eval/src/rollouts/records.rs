@@ -37,6 +37,10 @@ pub struct EpisodeResult {
     /// η = 0). `None` in stores written before it was recorded.
     #[serde(default)]
     pub noise_size: Option<NoiseSize>,
+    /// Share of the decisions whose strong samples split into two modes
+    /// ([`crate::rollouts::multimodality`]), when the rollout tested them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multimodal_share: Option<f64>,
 }
 
 /// The stored result of one unit of work.

@@ -47,6 +47,7 @@ use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
 use crate::rollouts::noise::{ActionNoise, NoiseParams};
+use crate::rollouts::multimodality::is_multimodal;
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
 use crate::rollouts::records::EpisodeResult;
@@ -70,6 +71,11 @@ pub struct RolloutParams {
     pub noise: NoiseParams,
     /// Reset seed of episode 0.
     pub env_seed_start: u64,
+    /// Test every decision's strong samples for two modes
+    /// ([`crate::rollouts::multimodality`]) and record the share per episode (default off: the
+    /// records and the configuration's TOML stay as without it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub multimodality: bool,
 }
 
 impl Default for RolloutParams {
@@ -82,6 +88,7 @@ impl Default for RolloutParams {
             max_steps: 300,
             noise: NoiseParams::official(0.0),
             env_seed_start: 100_000,
+            multimodality: false,
         }
     }
 }
@@ -155,7 +162,8 @@ pub struct ValidRun {
 }
 
 impl ValidRun {
-    /// Checks `config` with the rollout settings `rollout` (whose `ah` and noise level it sets) and
+    /// Checks `config` with the rollout settings `rollout` (whose `ah`, noise level and, if it has one,
+    /// temperature it sets) and
     /// the selector base parameters `selector`, for chunks of `chunk_len` actions.
     pub fn new(
         config: RunConfig,
@@ -166,6 +174,9 @@ impl ValidRun {
         let mut r = rollout.clone();
         r.ah = config.ah;
         r.noise.level = config.noise;
+        if let Some(t) = config.temperature {
+            r.temperature = t;
+        }
         Ok(Self {
             config,
             rollout: r.check(chunk_len)?,
@@ -288,6 +299,12 @@ pub struct EpisodeRun {
     tvd_n: usize,
     lat_sum: f64,
     lat_n: usize,
+    /// Whether decisions are tested for two modes, the test's scratch, decisions tested and found
+    /// multimodal.
+    multimodality: bool,
+    mm_points: Vec<[f32; 2]>,
+    mm_tested: usize,
+    mm_hits: usize,
 }
 
 impl EpisodeRun {
@@ -338,6 +355,14 @@ impl EpisodeRun {
             tvd_n: 0,
             lat_sum: 0.0,
             lat_n: 0,
+            multimodality: params.multimodality,
+            mm_points: Vec::with_capacity(if params.multimodality {
+                params.n_samples
+            } else {
+                0
+            }),
+            mm_tested: 0,
+            mm_hits: 0,
         })
     }
 
@@ -375,6 +400,13 @@ impl EpisodeRun {
         let weak_chunks = Chunks::new(&weak.chunks[..weak.n * weak.chunk_len], weak.n, ph)?;
         let prior = (self.have_prior && !self.prior.is_empty()).then_some(&self.prior[..]);
         let d = selector.decide(&Input::new(cands, weak_chunks, prior), &mut self.losses)?;
+        if self.multimodality {
+            self.mm_points.clear();
+            self.mm_points
+                .extend((0..strong.n).map(|i| strong.chunk(i)[ph - 1]));
+            self.mm_tested += 1;
+            self.mm_hits += usize::from(is_multimodal(&self.mm_points));
+        }
         let mut chosen = strong.chunk(d.chosen);
         if let Smoother::Ema(ema) = &mut self.smoother {
             chosen = ema.blend(chosen, prior, self.ah)?;
@@ -474,6 +506,8 @@ impl EpisodeRun {
             mean_sigma: (self.tvd_n > 0).then(|| self.sigma_sum / self.tvd_n as f64),
             mean_latent_diff: (self.lat_n > 0).then(|| self.lat_sum / self.lat_n as f64),
             noise_size: NoiseSize::from_offsets(self.step_offsets.iter().copied()),
+            multimodal_share: (self.mm_tested > 0)
+                .then(|| self.mm_hits as f64 / self.mm_tested as f64),
         }
     }
 }
@@ -572,6 +606,7 @@ mod tests {
             ah: 3,
             noise: 0.0,
             selector: sw,
+            temperature: None,
         })
         .unwrap_err()
         .to_string();
@@ -580,6 +615,7 @@ mod tests {
             ah: 6,
             noise: 0.0,
             selector: SelectorSpec::Random,
+            temperature: None,
         })
         .unwrap_err()
         .to_string();
@@ -588,6 +624,7 @@ mod tests {
             ah: 1,
             noise: 1.5,
             selector: sw,
+            temperature: None,
         })
         .unwrap();
         assert_eq!((ok.rollout().ah, ok.rollout().noise.level), (1, 1.5));

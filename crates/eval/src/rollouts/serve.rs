@@ -424,6 +424,7 @@ mod tests {
                 ah: 1,
                 noise: 0.0,
                 selector,
+                temperature: None,
             },
             selector: bid::Params::default(),
             n_samples: n,

@@ -8,7 +8,7 @@
 //!
 //! ```
 //! use eval::rollouts::spec::{RunConfig, SelectorSpec, Shard, units_of};
-//! let configs = [1, 3].map(|ah| RunConfig { ah, noise: 1.0, selector: SelectorSpec::TvBid { s: 1.0, bins: 12 } });
+//! let configs = [1, 3].map(|ah| RunConfig { ah, noise: 1.0, selector: SelectorSpec::TvBid { s: 1.0, bins: 12 }, temperature: None });
 //! let units = units_of(&configs, 3, 50, 10);
 //! assert_eq!(units.len(), 2 * 3 * 5); // 2 configurations, 3 seeds, 5 blocks of 10 episodes
 //! assert_eq!(units[0].key(), "ah=1/noise=1/tv-bid(s=1,b=12)/seed=0/episodes=0..10");
@@ -102,17 +102,26 @@ pub struct RunConfig {
     pub noise: f64,
     /// The selector.
     pub selector: SelectorSpec,
+    /// The sampling temperature of both policies, when the run sets its own (otherwise the rollout
+    /// settings' applies); e.g. vanilla at lerobot's T = 0.1 beside the official BID runs' 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<f32>,
 }
 
 impl RunConfig {
-    /// A stable, human-readable key, e.g. `ah=1/noise=1.5/tv-bid(s=1,b=12)`.
+    /// A stable, human-readable key, e.g. `ah=1/noise=1.5/tv-bid(s=1,b=12)` (`…/T=0.1` with its own
+    /// temperature).
     pub fn key(&self) -> String {
-        format!(
+        let mut key = format!(
             "ah={}/noise={}/{}",
             self.ah,
             self.noise,
             self.selector.label()
-        )
+        );
+        if let Some(t) = self.temperature {
+            key.push_str(&format!("/T={t}"));
+        }
+        key
     }
 }
 
@@ -266,6 +275,7 @@ mod tests {
                         ah,
                         noise,
                         selector,
+                        temperature: None,
                     });
                 }
             }

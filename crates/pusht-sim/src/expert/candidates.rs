@@ -19,6 +19,8 @@ pub(crate) struct Candidate {
     pub precontact: [f64; 2],
     /// Unit push direction.
     pub dir: [f64; 2],
+    /// The outline edge the contact is on (`0..8`, the order of `OUTLINE`).
+    pub edge: usize,
 }
 
 /// Fills `out` with this plan's candidates (jittered from `rng`).
@@ -52,6 +54,7 @@ pub(crate) fn candidates<R: Rng + ?Sized>(p: &ExpertParams, rng: &mut R, out: &m
                 out.push(Candidate {
                     precontact,
                     dir: rotate(inward, offset + jitter),
+                    edge: i,
                 });
             }
         }

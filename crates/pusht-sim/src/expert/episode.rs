@@ -10,8 +10,9 @@
 //! [`ResetOrder::Exact`], so that replaying the recorded actions from the recorded first state
 //! reproduces the episode bit for bit.
 
-use super::params::ValidExpertParams;
+use super::params::{NoiseSchedule, ValidExpertParams};
 use super::planner::{Cursor, Planner, quantize};
+use super::style::Style;
 use super::shape::{Frame, exit_direction};
 use super::vec2::{axpy, dist, norm, sub, unit};
 use crate::env::{Obs, PushTEnv, ResetOrder};
@@ -73,13 +74,16 @@ struct Recorder {
     cursor: Cursor,
     contacts: u32,
     done: bool,
-    /// `exec_noise` (px) and its own stream, so noise never changes the planning randomness.
+    /// This episode's execution noise (px, after the schedule's per-episode draw) and its own
+    /// stream, so noise never changes the planning randomness.
     noise: f64,
     noise_rng: ChaCha8Rng,
+    /// `Some((on, off, phase))`: noise only on the first `on` steps of each `on + off` cycle.
+    segments: Option<(u32, u32, u32)>,
 }
 
 /// One standard normal draw (Box-Muller; `u1` in (0, 1]).
-fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
     let u1 = 1.0 - rng.random::<f64>();
     let u2 = rng.random::<f64>();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -95,6 +99,30 @@ fn state_f32(o: &Obs) -> [f32; 5] {
     ]
 }
 
+/// This episode's noise level and segment cycle under `schedule`; draws from `rng` only for the
+/// schedules that need it (`always` draws nothing, as without a schedule).
+fn episode_noise(
+    level: f64,
+    schedule: NoiseSchedule,
+    rng: &mut ChaCha8Rng,
+) -> (f64, Option<(u32, u32, u32)>) {
+    if level == 0.0 {
+        return (0.0, None);
+    }
+    match schedule {
+        NoiseSchedule::Always => (level, None),
+        NoiseSchedule::Episodes { fraction } => {
+            let noisy = rng.random::<f64>() < fraction;
+            (if noisy { level } else { 0.0 }, None)
+        }
+        NoiseSchedule::Uniform => (level * rng.random::<f64>(), None),
+        NoiseSchedule::Segments { on, off } => {
+            let phase = rng.random_range(0..on + off);
+            (level, Some((on, off, phase)))
+        }
+    }
+}
+
 impl Recorder {
     /// Records the current state, applies `target` and records it; returns whether the episode
     /// is over (success or step limit).
@@ -106,7 +134,11 @@ impl Recorder {
             .push(keypoints(&obs.block()).map(|k| [k[0] as f32, k[1] as f32]));
         self.demo.action.push([target[0] as f32, target[1] as f32]);
         self.demo.n_contacts.push(self.contacts.div_ceil(10) as f32);
-        let executed = if self.noise > 0.0 {
+        let step = self.demo.action.len() as u32 - 1;
+        let in_segment = self
+            .segments
+            .is_none_or(|(on, off, phase)| (step + phase) % (on + off) < on);
+        let executed = if self.noise > 0.0 && in_segment {
             let mut e = target;
             for v in &mut e {
                 *v += self.noise * std_normal(&mut self.noise_rng);
@@ -172,6 +204,11 @@ impl Expert {
         rng.set_stream(stream);
         let mut noise_rng = ChaCha8Rng::seed_from_u64(p.seed ^ 0x6e6f_6973_6500_0000);
         noise_rng.set_stream(stream);
+        let (noise, segments) = episode_noise(p.exec_noise, p.exec_noise_schedule, &mut noise_rng);
+        // Style and pauses draw from a third stream: without them nothing is drawn from it.
+        let mut style_rng = ChaCha8Rng::seed_from_u64(p.seed ^ 0x7374_796c_6500_0000);
+        style_rng.set_stream(stream);
+        let style = Style::draw(p.style_spread, &mut style_rng);
         let mut rec = Recorder {
             cursor: Cursor {
                 pos: env.agent_pos(),
@@ -192,13 +229,26 @@ impl Expert {
             },
             contacts: 0,
             done: false,
-            noise: p.exec_noise,
+            noise,
             noise_rng,
+            segments,
         };
         rec.demo.coverage = rec.env.coverage();
         self.escape(&mut rec)?;
-        let mut planner = Planner::new(p)?;
+        let mut planner = Planner::new(p, style)?;
         while !rec.done {
+            if p.pause_prob > 0.0 && style_rng.random::<f64>() < p.pause_prob {
+                let steps = style_rng.random_range(1..=p.pause_steps);
+                let hold = rec.cursor.pos;
+                for _ in 0..steps {
+                    if rec.act(hold)? {
+                        break;
+                    }
+                }
+                if rec.done {
+                    break;
+                }
+            }
             let Some(plan) = planner.plan(&rec.env, &rec.cursor, &mut rng)? else {
                 break;
             };
@@ -209,7 +259,7 @@ impl Expert {
                 }
             }
             debug_assert!(
-                !plan.success || rec.demo.success || p.exec_noise > 0.0,
+                !plan.success || rec.demo.success || rec.noise > 0.0,
                 "execution diverged from the plan"
             );
         }

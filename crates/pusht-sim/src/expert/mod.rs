@@ -75,6 +75,7 @@
 
 mod candidates;
 mod curve;
+mod diversity;
 mod episode;
 mod generate;
 mod params;
@@ -83,13 +84,15 @@ mod replay;
 mod route;
 mod shape;
 mod stats;
+mod style;
 mod vec2;
 
+pub use diversity::{Diversity, PART_PX, diversity};
 pub use episode::{Demo, Expert};
 pub use generate::generate;
 #[cfg(feature = "zarr")]
 pub use generate::to_dataset;
-pub use params::{ExpertOverrides, ExpertParams, ValidExpertParams};
+pub use params::{ExpertOverrides, ExpertParams, NoiseSchedule, ValidExpertParams};
 pub use planner::pose_cost;
 #[cfg(feature = "zarr")]
 pub use replay::replay_dataset;

@@ -78,6 +78,52 @@ pub struct ExpertParams {
     /// which a noise-free expert that plans in the evaluating simulator never shows. With noise a
     /// replay of the recorded actions no longer reproduces the episode exactly.
     pub exec_noise: f64,
+    /// Where `exec_noise` applies: every step of every episode (`always`, the default), a fraction
+    /// of the episodes, a level drawn per episode, or alternating noisy and clean stretches, so
+    /// clean and perturbed behaviour mix in one dataset.
+    pub exec_noise_schedule: NoiseSchedule,
+
+    /// Temperature of the choice among the primitives simulated exactly (stage 2): 0 (default)
+    /// always takes the best; above 0 a primitive of score `s` is drawn with weight
+    /// `exp((s / s_best − 1) / temperature)` among those that make progress, so near-best ways
+    /// through a state all appear in the demonstrations. A primitive that reaches the goal is always
+    /// taken.
+    pub choice_temperature: f64,
+    /// Spread of a per-episode style (default 0: none): the episode's speeds (cruise, entry, push)
+    /// are scaled by a factor drawn from `[1 − spread, 1 + spread]`, and the scores of pushes on
+    /// each of the T's 8 edges by `exp(spread · z)`, `z` ~ N(0, 1) per edge, so each episode
+    /// prefers its own faces (and routes) consistently.
+    pub style_spread: f64,
+    /// Probability of a pause before a primitive (default 0): the target holds still for 1 to
+    /// `pause_steps` steps, as a human operator hesitates, and the expert plans from where the
+    /// agent stopped.
+    pub pause_prob: f64,
+    /// Longest pause in steps (default 3).
+    pub pause_steps: u32,
+}
+
+/// Where the execution noise applies ([`ExpertParams::exec_noise_schedule`]); the draws come from the
+/// episode's noise stream, so a schedule depends only on (parameters, seed).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum NoiseSchedule {
+    /// Every step of every episode.
+    #[default]
+    Always,
+    /// Each episode is noisy with probability `fraction`, clean otherwise.
+    Episodes {
+        /// Share of noisy episodes, in [0, 1].
+        fraction: f64,
+    },
+    /// Each episode's level is drawn uniformly from `[0, exec_noise]`.
+    Uniform,
+    /// Within an episode, `on` noisy steps alternate with `off` clean ones, from a random phase.
+    Segments {
+        /// Noisy steps per cycle (>= 1).
+        on: u32,
+        /// Clean steps per cycle (>= 1).
+        off: u32,
+    },
 }
 
 impl Default for ExpertParams {
@@ -108,6 +154,11 @@ impl Default for ExpertParams {
             escape_clearance: 5.0,
             escape_speed: 8.0,
             exec_noise: 0.0,
+            exec_noise_schedule: NoiseSchedule::Always,
+            choice_temperature: 0.0,
+            style_spread: 0.0,
+            pause_prob: 0.0,
+            pause_steps: 3,
         }
     }
 }
@@ -232,6 +283,41 @@ impl ExpertParams {
             50.0,
             "must be in [0, 50] px",
         )?;
+        match self.exec_noise_schedule {
+            NoiseSchedule::Episodes { fraction } => in_range(
+                "exec_noise_schedule.fraction",
+                fraction,
+                0.0,
+                1.0,
+                "must be in [0, 1]",
+            )?,
+            NoiseSchedule::Segments { on, off } if on == 0 || off == 0 => {
+                return Err(invalid(
+                    "exec_noise_schedule",
+                    format!("on = {on}, off = {off}"),
+                    "segments need on >= 1 and off >= 1 steps",
+                ));
+            }
+            _ => {}
+        }
+        in_range(
+            "choice_temperature",
+            self.choice_temperature,
+            0.0,
+            10.0,
+            "must be in [0, 10]",
+        )?;
+        in_range(
+            "style_spread",
+            self.style_spread,
+            0.0,
+            0.9,
+            "must be in [0, 0.9] (speeds stay positive)",
+        )?;
+        in_range("pause_prob", self.pause_prob, 0.0, 1.0, "must be in [0, 1]")?;
+        if !(1..=50).contains(&self.pause_steps) {
+            return Err(invalid("pause_steps", self.pause_steps, "must be in 1..=50"));
+        }
         in_range(
             "max_step",
             self.max_step,

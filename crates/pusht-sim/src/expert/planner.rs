@@ -14,18 +14,22 @@
 //!    is the plan. Because the planner's model is the environment itself, executing the plan
 //!    reproduces the simulation bit for bit.
 //!
-//! Ties are broken by a random key per candidate, drawn from the episode's stream.
+//! Ties are broken by a random key per candidate, drawn from the episode's stream. With a
+//! `choice_temperature` the plan is drawn among the exactly simulated primitives that make progress
+//! instead of always the best; with a style ([`super::style`]) speeds are scaled and each edge's
+//! progress weighted.
 
 use super::candidates::{Candidate, candidates};
 use super::curve::{self, Spec, Speeds, Turn};
 use super::params::ValidExpertParams;
 use super::route::{Router, Via};
 use super::shape::Frame;
+use super::style::Style;
 use super::vec2::{angle_between, axpy, cross, dist, dot, sub, unit};
 use crate::env::{PushTEnv, Snapshot};
 use crate::error::Result;
 use crate::geometry::{AGENT_RADIUS, GOAL_POSE, Pose, WORLD_SIZE, vertices};
-use rand::Rng;
+use rand::{Rng, RngExt};
 use std::sync::LazyLock;
 
 /// Score of a primitive that reaches the goal, minus its steps.
@@ -92,6 +96,7 @@ fn in_world(p: [f64; 2]) -> bool {
 /// Planner state reused across the plans of an episode (scratch environment, buffers).
 pub(crate) struct Planner {
     p: ValidExpertParams,
+    style: Style,
     router: Router,
     cands: Vec<Candidate>,
     items: Vec<Item>,
@@ -100,8 +105,9 @@ pub(crate) struct Planner {
 }
 
 impl Planner {
-    pub(crate) fn new(p: &ValidExpertParams) -> Result<Self> {
+    pub(crate) fn new(p: &ValidExpertParams, style: Style) -> Result<Self> {
         Ok(Self {
+            style,
             router: Router::new(p.hull_margin, p.route_clearance),
             cands: Vec::new(),
             items: Vec::new(),
@@ -113,8 +119,8 @@ impl Planner {
 
     fn speeds(&self, push: f64) -> Speeds {
         Speeds {
-            cruise: self.p.cruise_speed,
-            entry: self.p.entry_speed,
+            cruise: self.p.cruise_speed * self.style.speed_scale,
+            entry: self.p.entry_speed * self.style.speed_scale,
             push,
             max_turn: self.p.max_turn,
             accel: self.p.accel,
@@ -146,6 +152,9 @@ impl Planner {
         self.items
             .sort_by(|a, b| b.score.total_cmp(&a.score).then(b.key.cmp(&a.key)));
         let mut best: Option<((f64, u64), Plan)> = None;
+        // Every exactly simulated primitive that makes progress (for the tempered choice).
+        let mut options: Vec<(f64, Plan)> = Vec::new();
+        let tempered = self.p.choice_temperature > 0.0;
         let k = self.p.top_k;
         for i in 0..self.items.len().min(3 * k) {
             if i % k == 0 && best.as_ref().is_some_and(|b| b.0.0 > 0.0) {
@@ -155,11 +164,50 @@ impl Planner {
             let Some((score, plan)) = self.exact(&snap, frame, c0, cursor, item, remaining)? else {
                 continue;
             };
+            if tempered && score > 0.0 {
+                options.push((score, plan.clone()));
+            }
             if best.as_ref().is_none_or(|b| better((score, item.key), b.0)) {
                 best = Some(((score, item.key), plan));
             }
         }
-        Ok(best.map(|b| b.1))
+        let Some(((top, _), plan)) = best else {
+            return Ok(None);
+        };
+        if !tempered || top > SUCCESS_SCORE / 2.0 || options.len() < 2 {
+            return Ok(Some(plan));
+        }
+        Ok(Some(self.tempered_choice(top, options, rng)))
+    }
+
+    /// Push speed `si` of the episode (its style's scale applied).
+    fn push_speed(&self, si: usize) -> f64 {
+        self.p.push_speeds[si] * self.style.speed_scale
+    }
+
+    /// Draws one of `options` (scores > 0, the best `top`) with weight
+    /// `exp((s / top − 1) / choice_temperature)`.
+    fn tempered_choice<R: Rng + ?Sized>(
+        &self,
+        top: f64,
+        mut options: Vec<(f64, Plan)>,
+        rng: &mut R,
+    ) -> Plan {
+        let t = self.p.choice_temperature;
+        let weights: Vec<f64> = options
+            .iter()
+            .map(|(s, _)| ((s / top - 1.0) / t).exp())
+            .collect();
+        let mut u = rng.random::<f64>() * weights.iter().sum::<f64>();
+        let mut pick = options.len() - 1;
+        for (i, w) in weights.iter().enumerate() {
+            if u < *w {
+                pick = i;
+                break;
+            }
+            u -= w;
+        }
+        options.swap_remove(pick).1
     }
 
     /// The candidate's pre-contact point, push direction and run-in start in world coordinates,
@@ -201,9 +249,11 @@ impl Planner {
                 (Some(h), Some(d)) => angle_between(h, d) / self.p.max_turn,
                 _ => 0.0,
             };
-            let approach = (route.length + self.p.entry_length) / self.p.cruise_speed + turn;
+            let cruise = self.p.cruise_speed * self.style.speed_scale;
+            let approach = (route.length + self.p.entry_length) / cruise + turn;
+            let edge = self.cands[ci].edge;
             for si in 0..self.p.push_speeds.len() {
-                let v = self.p.push_speeds[si];
+                let v = self.push_speed(si);
                 self.scratch.restore(snap);
                 // Moving at the push speed, with the target two steps ahead (the PD's lag).
                 self.scratch
@@ -215,7 +265,8 @@ impl Planner {
                     let score = if r.success {
                         SUCCESS_SCORE - steps
                     } else {
-                        (c0 - pose_cost(&r.obs.block())) / (steps + self.p.step_penalty)
+                        let gain = (c0 - pose_cost(&r.obs.block())) / (steps + self.p.step_penalty);
+                        self.style.weigh(gain, edge)
                     };
                     best = best.max(score);
                     if r.success {
@@ -253,7 +304,8 @@ impl Planner {
             return Ok(None);
         };
         self.corner_turns(&route.via, cursor.pos, ew);
-        let v = self.p.push_speeds[item.speed];
+        let v = self.push_speed(item.speed);
+        let edge = self.cands[item.cand].edge;
         let kmax = self.p.push_steps[item.speed];
         let spec = Spec {
             start: cursor.pos,
@@ -297,7 +349,9 @@ impl Planner {
             let (cost, reached) = self.look_ahead(t, dw, sampler.speed(), left, &mut look)?;
             let score = match reached {
                 Some(m) => SUCCESS_SCORE - (n + m) as f64,
-                None => (c0 - cost) / (n as f64 + self.p.step_penalty),
+                None => self
+                    .style
+                    .weigh((c0 - cost) / (n as f64 + self.p.step_penalty), edge),
             };
             if best.as_ref().is_none_or(|b| score > b.0) {
                 let tail = if reached.is_some() {

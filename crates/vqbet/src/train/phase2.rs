@@ -5,7 +5,7 @@ use super::runlog::LogRow;
 use super::{CheckpointKind, Ctx, PhaseEnd, Rate, TrainEvent, all_codes, reduce_grads, spaced};
 use crate::checkpoint::{self, TrainState};
 use crate::config::{OBS_DIM, ValidConfig};
-use crate::data::{EpochSampler, Prepared, Windows};
+use crate::data::{EpochSampler, ObsStats, Prepared, Windows};
 use crate::error::{Error, Result};
 use crate::loss::LossSums;
 use crate::model::VqBet;
@@ -23,6 +23,49 @@ struct Worker {
     chunks: Vec<f32>,
     codes: Vec<u16>,
     sums: LossSums,
+}
+
+/// Training-time observation augmentation in normalised units: the block keypoints' shift and
+/// every coordinate's jitter, per dimension (the pixel amounts over each dimension's half range).
+#[derive(Clone, Copy, Debug)]
+struct Augment {
+    shift: [f32; OBS_DIM],
+    jitter: [f32; OBS_DIM],
+}
+
+impl Augment {
+    /// The augmentation of `cfg` on data normalised by `stats`; `None` when both amounts are 0.
+    fn of(cfg: &ValidConfig, stats: &ObsStats) -> Option<Self> {
+        let (shift, jitter) = (cfg.data.obs_shift_px, cfg.data.obs_jitter_px);
+        if shift == 0.0 && jitter == 0.0 {
+            return None;
+        }
+        let per_px = |k: usize| {
+            let half = 0.5 * f64::from(stats.max[k] - stats.min[k]);
+            if half > 1e-6 { 1.0 / half } else { 0.0 }
+        };
+        Some(Self {
+            // The 9 block keypoints are the first 18 dimensions; the agent (the last 2) stays.
+            shift: std::array::from_fn(|k| if k < 18 { (shift * per_px(k)) as f32 } else { 0.0 }),
+            jitter: std::array::from_fn(|k| (jitter * per_px(k)) as f32),
+        })
+    }
+
+    /// Augments the `seqs` windows of `t` tokens in `obs` from `rng`: one shift per window (x and y
+    /// shared by the keypoints), one jitter per coordinate.
+    fn apply(&self, obs: &mut [f32], t: usize, rng: &mut rand_chacha::ChaCha8Rng) {
+        use rand::RngExt;
+        for window in obs.chunks_mut(t * OBS_DIM) {
+            let dx = 2.0 * rng.random::<f32>() - 1.0;
+            let dy = 2.0 * rng.random::<f32>() - 1.0;
+            for frame in window.chunks_mut(OBS_DIM) {
+                for (k, v) in frame.iter_mut().enumerate() {
+                    let d = if k % 2 == 0 { dx } else { dy };
+                    *v += d * self.shift[k] + crate::rng::normal(rng) as f32 * self.jitter[k];
+                }
+            }
+        }
+    }
 }
 
 impl Worker {
@@ -168,6 +211,7 @@ impl Stepper {
             step,
             p2.steps,
         );
+        let augment = Augment::of(cfg, &prep.stats);
         {
             let m: &VqBet<f32> = model;
             let idx = &self.idx;
@@ -181,6 +225,10 @@ impl Stepper {
                     codes,
                     g_n,
                 );
+                if let Some(aug) = &augment {
+                    let mut rng = stream(cfg.seed, Purpose::Augment, step as u64, s as u64);
+                    aug.apply(&mut w.obs, t, &mut rng);
+                }
                 w.grads.fill(0.0);
                 let inp = ShardInputs {
                     obs: &w.obs,

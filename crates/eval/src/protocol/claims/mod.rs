@@ -255,6 +255,7 @@ pub fn build(
                         ah,
                         noise,
                         selector: spec,
+                        temperature: None,
                     })
                     .cloned();
                     if let Some(s) = &ours {
@@ -311,6 +312,7 @@ pub fn build(
         ah,
         noise,
         selector,
+        temperature: None,
     };
     let bids = [
         (SelectorSpec::BidReference, "BID (official)"),

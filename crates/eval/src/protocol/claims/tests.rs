@@ -125,11 +125,13 @@ fn overall_verdicts_combine_cells() {
             ah: 1,
             noise: 1.0,
             selector: SelectorSpec::Random,
+            temperature: None,
         },
         b: RunConfig {
             ah: 1,
             noise: 1.0,
             selector: SelectorSpec::Bid,
+            temperature: None,
         },
         comparison: Some(PairedComparison {
             pairs: 10,

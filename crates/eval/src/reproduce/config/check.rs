@@ -89,7 +89,15 @@ impl ReproduceConfig {
                 "must be >= 2 (one is held out for validation)".into(),
             );
         }
-        crate::reproduce::demos::seed_range(self.demos.seed_start, self.demos.episodes as u64)?;
+        let drawn = if self.demos.solved {
+            crate::reproduce::demos::SOLVED_SEED_FACTOR
+        } else {
+            1
+        };
+        crate::reproduce::demos::seed_range(
+            self.demos.seed_start,
+            drawn * self.demos.episodes as u64,
+        )?;
         let expert = self
             .demos
             .expert

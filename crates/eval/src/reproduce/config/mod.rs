@@ -41,6 +41,11 @@ pub struct DemosSpec {
     pub episodes: usize,
     /// Reset seed of the first episode (legacy diffusion_policy sampler).
     pub seed_start: u64,
+    /// Keep drawing seeds until `episodes` demonstrations reach the goal (at most 4 × `episodes`
+    /// seeds) instead of running exactly `episodes` seeds and dropping the failures; for a noisy
+    /// expert that fails some.
+    #[serde(default)]
+    pub solved: bool,
     /// The planning expert's parameters (missing fields keep their defaults).
     #[serde(default)]
     pub expert: pusht_sim::expert::ExpertParams,
@@ -158,6 +163,7 @@ impl TuningSpec {
                         ah,
                         noise,
                         selector,
+                        temperature: None,
                     })
                 };
                 for &s in &self.s {

@@ -78,6 +78,7 @@ fn quick() -> ReproduceConfig {
         demos: DemosSpec {
             episodes: 200,
             seed_start: 0,
+            solved: false,
             expert: demo_expert(),
         },
         train,

@@ -57,6 +57,7 @@ impl ReproduceConfig {
                         ah,
                         noise,
                         selector,
+                        temperature: None,
                     };
                     if !out.iter().any(|o| o.key() == c.key()) {
                         out.push(c);
