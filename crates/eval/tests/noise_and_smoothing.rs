@@ -8,7 +8,8 @@ use eval::rollouts::noise::{ActionNoise, NoiseParams, ar1_innovation, official_m
 use eval::rollouts::noise_size::NoiseSize;
 use eval::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples, ScriptedPolicy};
 use eval::rollouts::records::EpisodeResult;
-use eval::rollouts::rollout::{Recording, RolloutParams, ValidRun, run_episode};
+use eval::rollouts::records::Recording;
+use eval::rollouts::rollout::{RolloutParams, ValidRun, run_episode};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
 use pusht_sim::{EnvParams, PushTEnv};
 use rand_chacha::ChaCha8Rng;

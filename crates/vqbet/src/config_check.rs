@@ -84,8 +84,22 @@ fn check_fields(p: &Params) -> Result<()> {
     positive("data.chunk_len", d.chunk_len)?;
     finite_in("data.val_fraction", d.val_fraction, 0.0, 0.5, false, false)?;
     finite_in("data.act_scale", d.act_scale, 0.0, 1e6, true, false)?;
-    finite_in("data.obs_shift_px", d.obs_shift_px, 0.0, 100.0, false, false)?;
-    finite_in("data.obs_jitter_px", d.obs_jitter_px, 0.0, 50.0, false, false)?;
+    finite_in(
+        "data.obs_shift_px",
+        d.obs_shift_px,
+        0.0,
+        100.0,
+        false,
+        false,
+    )?;
+    finite_in(
+        "data.obs_jitter_px",
+        d.obs_jitter_px,
+        0.0,
+        50.0,
+        false,
+        false,
+    )?;
 
     let v = &p.vqvae;
     positive("vqvae.latent_dim", v.latent_dim)?;

@@ -3,7 +3,7 @@
 use pusht_sim::render::{Scene, encode_gif};
 
 use crate::error::Result;
-use crate::rollouts::rollout::Recording;
+use crate::rollouts::records::Recording;
 
 /// Encodes a recorded episode as an animated GIF of `size`² pixels at 10 frames per second (the
 /// control rate), one frame per state with the action that led to it.

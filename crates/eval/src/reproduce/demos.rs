@@ -14,6 +14,22 @@ use pusht_sim::expert::{Demo, DemoSummary, ValidExpertParams, generate, to_datas
 
 use crate::error::{EvalError, Result};
 
+/// Facts of a configuration's demonstrations (from the summary the pipeline writes beside them).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DemoFacts {
+    /// Episodes run (all seeds drawn).
+    pub run: usize,
+    /// Episodes written (solved).
+    pub solved: usize,
+    /// Mean episode length over the episodes run, steps.
+    pub mean_length: f64,
+    /// Median and 90th percentile of the target move per step, px.
+    pub step_p50_p90: (f64, f64),
+    /// Diversity: share of pairs of replanned runs from one start whose agent paths part by more than
+    /// [`pusht_sim::expert::PART_PX`] ([`pusht_sim::expert::Diversity`]).
+    pub diversity: Option<f64>,
+}
+
 /// What [`make_demos`] produced.
 #[derive(Debug)]
 pub struct DemoRun {
@@ -141,9 +157,9 @@ pub fn summary_path(dataset: &Path) -> std::path::PathBuf {
 
 impl DemoRun {
     /// The facts the regime study reports (diversity left out: it needs extra runs).
-    pub fn facts(&self) -> crate::reproduce::regime::table::DemoFacts {
+    pub fn facts(&self) -> DemoFacts {
         let s = self.summary();
-        crate::reproduce::regime::table::DemoFacts {
+        DemoFacts {
             run: s.episodes,
             solved: self.dataset.num_episodes(),
             mean_length: s.length.mean,
@@ -160,4 +176,34 @@ pub fn write_dataset(dataset: &PushTDataset, out: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
     }
     Ok(dataset.write_replacing(out)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solved_demos_replace_failures_and_do_not_depend_on_threads() {
+        let mut p = pusht_sim::expert::ExpertParams::default();
+        p.env.max_episode_steps = 100;
+        let p = p.check().unwrap();
+        let plain = make_demos(&p, 0..6, 1, true, &|_| {}).unwrap();
+        let solved_plain = plain.demos.iter().filter(|d| d.success).count();
+        assert!(solved_plain < 6, "100 steps are too few for some starts");
+        let want = 3;
+        let one = make_solved_demos(&p, 0, want, 1, &|_| {}).unwrap();
+        let two = make_solved_demos(&p, 0, want, 2, &|_| {}).unwrap();
+        assert_eq!(one.dataset.num_episodes(), want);
+        assert_eq!(one.demos, two.demos);
+        // The kept episodes are the first `want` successes in seed order; nothing after the last is kept.
+        let kept: Vec<u64> = one
+            .demos
+            .iter()
+            .filter(|d| d.success)
+            .map(|d| d.seed)
+            .collect();
+        assert_eq!(kept.len(), want);
+        assert_eq!(one.demos.last().unwrap().seed, *kept.last().unwrap());
+        assert!(one.demos.len() > want || solved_plain >= want);
+    }
 }

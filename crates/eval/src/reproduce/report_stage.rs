@@ -20,8 +20,9 @@ use crate::reproduce::config::paths::Paths;
 use crate::reproduce::outcome::StageRun;
 use crate::rollouts::noise_size::noise_size_table;
 use crate::rollouts::policy::{ChunkPolicy, PolicyPair};
+use crate::rollouts::records::Recording;
 use crate::rollouts::records::UnitRecord;
-use crate::rollouts::rollout::{Recording, run_episode};
+use crate::rollouts::rollout::run_episode;
 use crate::rollouts::spec::{RunConfig, SelectorSpec, WorkUnit};
 
 /// The protocol paragraph: what was trained, the two stages' start states, the statistics.

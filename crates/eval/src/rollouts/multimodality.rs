@@ -5,9 +5,13 @@
 //! the T part there, while every sample's first action lies near the agent). 2-means, seeded by the
 //! two points farthest apart and iterated to a fixed point, splits them in two; the decision is
 //! **multimodal** when each group holds at least [`MIN_CLUSTER`] samples and the group means lie at
-//! least [`SEPARATION_RATIO`] times the pooled RMS distance of the points to their own group mean
-//! apart, and at least [`MIN_SEPARATION_PX`]. A unimodal cloud of any width fails the ratio (2-means
-//! halves of a Gaussian lie ≈ 1.6 of its RMS spread apart); a few outliers fail the group size.
+//! least [`SEPARATION_RATIO`] times the pooled RMS spread of the points about their own group mean
+//! *along the line through the two means* apart, and at least [`MIN_SEPARATION_PX`]. Measuring the
+//! spread along that line makes the test blind to the cloud's width across it, so an elongated
+//! unimodal cloud (samples strung along the motion) is not split. Calibration (20 points,
+//! simulated): the ratio of one Gaussian cloud, of any elongation, has median 3.1 and 99th
+//! percentile 4.8; two equal Gaussian modes 6 σ apart pass always, 5 σ apart 97 % of the time. A
+//! few outliers fail the group size.
 //!
 //! ```
 //! use eval::rollouts::multimodality::is_multimodal;
@@ -19,8 +23,8 @@
 
 /// Fewest samples in each of the two groups.
 pub const MIN_CLUSTER: usize = 3;
-/// Smallest distance between the group means, in pooled RMS spreads.
-pub const SEPARATION_RATIO: f64 = 2.0;
+/// Smallest distance between the group means, in pooled RMS spreads along the line through them.
+pub const SEPARATION_RATIO: f64 = 5.0;
 /// Smallest distance between the group means, pixels.
 pub const MIN_SEPARATION_PX: f64 = 4.0;
 
@@ -77,11 +81,15 @@ pub fn is_multimodal(points: &[[f32; 2]]) -> bool {
     if nb < MIN_CLUSTER || n - nb < MIN_CLUSTER {
         return false;
     }
+    let sep = d2(ca, cb).sqrt();
+    let axis = [(cb[0] - ca[0]) / sep, (cb[1] - ca[1]) / sep];
     let within: f64 = (0..n)
-        .map(|i| d2(p(i), if assign_b >> i & 1 == 1 { cb } else { ca }))
+        .map(|i| {
+            let (q, c) = (p(i), if assign_b >> i & 1 == 1 { cb } else { ca });
+            ((q[0] - c[0]) * axis[0] + (q[1] - c[1]) * axis[1]).powi(2)
+        })
         .sum::<f64>()
         / n as f64;
-    let sep = d2(ca, cb).sqrt();
     sep >= MIN_SEPARATION_PX && sep >= SEPARATION_RATIO * within.sqrt()
 }
 
@@ -93,7 +101,9 @@ mod tests {
     fn cloud(n: usize, centre: [f32; 2], sd: f32, seed: u64) -> Vec<[f32; 2]> {
         let mut s = seed;
         let mut u = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f32 / (1u64 << 53) as f32
         };
         (0..n)
@@ -107,7 +117,16 @@ mod tests {
     #[test]
     fn one_gaussian_cloud_is_unimodal_at_any_width() {
         for (k, sd) in [0.5, 3.0, 20.0, 60.0].into_iter().enumerate() {
-            assert!(!is_multimodal(&cloud(20, [250.0, 250.0], sd, k as u64)), "sd {sd}");
+            assert!(
+                !is_multimodal(&cloud(20, [250.0, 250.0], sd, k as u64)),
+                "sd {sd}"
+            );
+            // Strung out five to one along a diagonal.
+            let long: Vec<[f32; 2]> = cloud(20, [0.0, 0.0], sd, 10 + k as u64)
+                .iter()
+                .map(|p| [250.0 + 5.0 * p[0] - p[1], 250.0 + 5.0 * p[0] + p[1]])
+                .collect();
+            assert!(!is_multimodal(&long), "elongated, sd {sd}");
         }
     }
 

@@ -98,3 +98,33 @@ impl Keyed for UnitRecord {
         self.key.clone()
     }
 }
+
+/// What happened at one decision.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DecisionTrace {
+    /// Environment step of the decision.
+    pub step: u32,
+    /// Index of the chosen candidate.
+    pub chosen: usize,
+    /// The σ used.
+    pub sigma: f64,
+    /// TVD̄, when the selector estimated one.
+    pub tvd: Option<f64>,
+    /// ℓ2 distance between this and the previous decision's mean strong latent.
+    pub latent_diff: Option<f64>,
+}
+
+/// Optional recordings of an episode (for traces, GIFs and the policy server).
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// One entry per decision.
+    pub decisions: Vec<DecisionTrace>,
+    /// Environment states `[agent_x, agent_y, block_x, block_y, angle]`, the reset state first.
+    pub states: Vec<[f64; 5]>,
+    /// Executed (noised) actions, one per step.
+    pub actions: Vec<[f64; 2]>,
+    /// The noise's offset on each executed action, one per step (pixels).
+    pub noise_offsets: Vec<[f64; 2]>,
+    /// The official noise multipliers drawn, in draw order (entry j is draw j).
+    pub noise_draws: Vec<[f64; 2]>,
+}

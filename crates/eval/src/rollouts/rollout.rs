@@ -46,11 +46,11 @@ use serde::{Deserialize, Serialize};
 use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::multimodality::is_multimodal;
+use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
-use crate::rollouts::records::EpisodeResult;
+use crate::rollouts::records::{DecisionTrace, EpisodeResult, Recording};
 use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};
 
@@ -162,9 +162,8 @@ pub struct ValidRun {
 }
 
 impl ValidRun {
-    /// Checks `config` with the rollout settings `rollout` (whose `ah`, noise level and, if it has one,
-    /// temperature it sets) and
-    /// the selector base parameters `selector`, for chunks of `chunk_len` actions.
+    /// Checks `config` with the rollout settings `rollout` (whose `ah`, noise level and any own
+    /// temperature it sets) and the selector base parameters `selector`, for `chunk_len`-action chunks.
     pub fn new(
         config: RunConfig,
         rollout: &RolloutParams,
@@ -198,36 +197,6 @@ impl ValidRun {
     pub fn selector(&self) -> &ValidSelector {
         &self.selector
     }
-}
-
-/// What happened at one decision.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DecisionTrace {
-    /// Environment step of the decision.
-    pub step: u32,
-    /// Index of the chosen candidate.
-    pub chosen: usize,
-    /// The σ used.
-    pub sigma: f64,
-    /// TVD̄, when the selector estimated one.
-    pub tvd: Option<f64>,
-    /// ℓ2 distance between this and the previous decision's mean strong latent.
-    pub latent_diff: Option<f64>,
-}
-
-/// Optional recordings of an episode (for traces, GIFs and the policy server).
-#[derive(Clone, Debug, Default)]
-pub struct Recording {
-    /// One entry per decision.
-    pub decisions: Vec<DecisionTrace>,
-    /// Environment states `[agent_x, agent_y, block_x, block_y, angle]`, the reset state first.
-    pub states: Vec<[f64; 5]>,
-    /// Executed (noised) actions, one per step.
-    pub actions: Vec<[f64; 2]>,
-    /// The noise's offset on each executed action, one per step (pixels).
-    pub noise_offsets: Vec<[f64; 2]>,
-    /// The official noise multipliers drawn, in draw order (entry j is draw j).
-    pub noise_draws: Vec<[f64; 2]>,
 }
 
 /// The per-episode smoothing state of a selector's [`Smoothing`].
@@ -356,11 +325,7 @@ impl EpisodeRun {
             lat_sum: 0.0,
             lat_n: 0,
             multimodality: params.multimodality,
-            mm_points: Vec::with_capacity(if params.multimodality {
-                params.n_samples
-            } else {
-                0
-            }),
+            mm_points: Vec::with_capacity(params.n_samples * usize::from(params.multimodality)),
             mm_tested: 0,
             mm_hits: 0,
         })

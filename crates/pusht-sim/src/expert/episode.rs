@@ -12,8 +12,8 @@
 
 use super::params::{NoiseSchedule, ValidExpertParams};
 use super::planner::{Cursor, Planner, quantize};
-use super::style::Style;
 use super::shape::{Frame, exit_direction};
+use super::style::{Style, std_normal};
 use super::vec2::{axpy, dist, norm, sub, unit};
 use crate::env::{Obs, PushTEnv, ResetOrder};
 use crate::error::{Result, SimError};
@@ -80,13 +80,6 @@ struct Recorder {
     noise_rng: ChaCha8Rng,
     /// `Some((on, off, phase))`: noise only on the first `on` steps of each `on + off` cycle.
     segments: Option<(u32, u32, u32)>,
-}
-
-/// One standard normal draw (Box-Muller; `u1` in (0, 1]).
-pub(crate) fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 fn state_f32(o: &Obs) -> [f32; 5] {

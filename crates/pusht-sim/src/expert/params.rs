@@ -316,7 +316,11 @@ impl ExpertParams {
         )?;
         in_range("pause_prob", self.pause_prob, 0.0, 1.0, "must be in [0, 1]")?;
         if !(1..=50).contains(&self.pause_steps) {
-            return Err(invalid("pause_steps", self.pause_steps, "must be in 1..=50"));
+            return Err(invalid(
+                "pause_steps",
+                self.pause_steps,
+                "must be in 1..=50",
+            ));
         }
         in_range(
             "max_step",

@@ -30,7 +30,7 @@ impl Style {
             return Style::NONE;
         }
         let speed_scale = 1.0 + spread * (2.0 * rng.random::<f64>() - 1.0);
-        let edge_weight = std::array::from_fn(|_| (spread * super::episode::std_normal(rng)).exp());
+        let edge_weight = std::array::from_fn(|_| (spread * std_normal(rng)).exp());
         Style {
             speed_scale,
             edge_weight,
@@ -46,4 +46,11 @@ impl Style {
             score
         }
     }
+}
+
+/// One standard normal draw (Box-Muller; `u1` in (0, 1]).
+pub(crate) fn std_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }

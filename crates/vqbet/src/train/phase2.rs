@@ -46,7 +46,13 @@ impl Augment {
         };
         Some(Self {
             // The 9 block keypoints are the first 18 dimensions; the agent (the last 2) stays.
-            shift: std::array::from_fn(|k| if k < 18 { (shift * per_px(k)) as f32 } else { 0.0 }),
+            shift: std::array::from_fn(|k| {
+                if k < 18 {
+                    (shift * per_px(k)) as f32
+                } else {
+                    0.0
+                }
+            }),
             jitter: std::array::from_fn(|k| (jitter * per_px(k)) as f32),
         })
     }

@@ -134,8 +134,7 @@ impl StudyFile {
         let mut entries: Vec<ValidEntry> = Vec::new();
         for (i, e) in self.configs.iter().enumerate() {
             let ok_name = !e.name.is_empty()
-                && e
-                    .name
+                && e.name
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
             if !ok_name {
@@ -168,16 +167,19 @@ impl StudyFile {
 
     /// The base with `entry`'s edits, the study's test size and multimodality test.
     fn edited(&self, base: &ReproduceConfig, entry: &RegimeEntry) -> Result<ReproduceConfig> {
-        let mut value = toml::Table::try_from(base)
-            .map_err(|e| EvalError::invalid("base", e.to_string()))?;
+        let mut value =
+            toml::Table::try_from(base).map_err(|e| EvalError::invalid("base", e.to_string()))?;
         for (section, edits) in [("demos", &entry.demos), ("train", &entry.train)] {
             if let Some(toml::Value::Table(t)) = value.get_mut(section) {
                 merge(t, edits, section)?;
             }
         }
-        let mut c: ReproduceConfig = toml::Value::Table(value).try_into().map_err(
-            |e: toml::de::Error| EvalError::invalid("demos/train", e.message().to_string()),
-        )?;
+        let mut c: ReproduceConfig =
+            toml::Value::Table(value)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    EvalError::invalid("demos/train", e.message().to_string())
+                })?;
         c.preset = format!("regime-{}", entry.name);
         c.protocol.test.seeds = self.study.seeds;
         c.protocol.test.episodes = self.study.episodes;
@@ -326,11 +328,19 @@ train = { data = { obs_jitter_px = 1.5 } }
                 .to_string()
         };
         let typo = FILE.replace("obs_jitter_px", "obs_jiter_px");
-        assert!(err(&typo).contains("config.dart.train.data.obs_jiter_px"), "{}", err(&typo));
+        assert!(
+            err(&typo).contains("config.dart.train.data.obs_jiter_px"),
+            "{}",
+            err(&typo)
+        );
         let range = FILE.replace("exec_noise = 9.0", "exec_noise = 90.0");
         assert!(err(&range).contains("config.dart") && err(&range).contains("exec_noise"));
         let row = FILE.replace("temperature = 0.1", "temperature = -1.0");
-        assert!(err(&row).contains("study.rows[1].temperature"), "{}", err(&row));
+        assert!(
+            err(&row).contains("study.rows[1].temperature"),
+            "{}",
+            err(&row)
+        );
         let dup = FILE.replace("name = \"as-is\"", "name = \"dart\"");
         assert!(err(&dup).contains("config[1].name"));
         let base = FILE.replace("base = \"smoke\"", "base = \"nope\"");

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::protocol::paper::TABLE2;
 use crate::protocol::stats::bootstrap_ci;
+use crate::reproduce::demos::DemoFacts;
 use crate::rollouts::records::UnitRecord;
 
 /// The paper-regime targets: vanilla (the first row) at AH = 1 η = 0 and η = 1.5, at AH = 3 η = 0, in
@@ -55,22 +56,6 @@ pub struct StudyCell {
     pub noise_px: Option<f64>,
     /// Mean over episodes of the share of multimodal decisions.
     pub multimodal: Option<f64>,
-}
-
-/// Facts of a configuration's demonstrations (from the summary the pipeline writes beside them).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DemoFacts {
-    /// Episodes run (all seeds drawn).
-    pub run: usize,
-    /// Episodes written (solved).
-    pub solved: usize,
-    /// Mean episode length over the episodes run, steps.
-    pub mean_length: f64,
-    /// Median and 90th percentile of the target move per step, px.
-    pub step_p50_p90: (f64, f64),
-    /// Diversity: share of pairs of replanned runs from one start whose agent paths part by more than
-    /// [`pusht_sim::expert::PART_PX`] ([`pusht_sim::expert::Diversity`]).
-    pub diversity: Option<f64>,
 }
 
 /// The whole study.
@@ -196,7 +181,9 @@ impl StudyTable {
             }
         }
         let tvd_row = self.rows.last().cloned().unwrap_or_default();
-        out.push_str(&format!("\n### Mean TVD of `{tvd_row}` (the paper's Table 2 first)\n\n"));
+        out.push_str(&format!(
+            "\n### Mean TVD of `{tvd_row}` (the paper's Table 2 first)\n\n"
+        ));
         out.push_str(&header("configuration"));
         out.push_str("| paper, Table 2 |");
         for &(a, n) in &cols {
