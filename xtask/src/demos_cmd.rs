@@ -5,8 +5,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use eval::reproduce::demos::{make_demos, seed_range, write_dataset};
-use pusht_sim::expert::{DemoSummary, ExpertOverrides, ExpertParams, ValidExpertParams};
+use eval::reproduce::demos::{
+    SOLVED_SEED_FACTOR, make_demos, make_solved_demos, seed_range, write_dataset,
+};
+use pusht_sim::expert::{
+    DemoSummary, Diversity, ExpertOverrides, ExpertParams, ValidExpertParams, diversity,
+};
 
 use crate::{io, progress};
 
@@ -54,6 +58,14 @@ pub struct DemosArgs {
     /// (DART-style recovery data); overrides `--params`.
     #[arg(long)]
     pub exec_noise: Option<f64>,
+    /// Keep drawing reset seeds past `--episodes` until that many episodes reach the goal (at most
+    /// 4 x `--episodes` seeds); the failures are not written.
+    #[arg(long, conflicts_with = "keep_failed")]
+    pub solved: bool,
+    /// Start states of the diversity figure: the expert runs each from 4 planning seeds and the
+    /// share of run pairs whose agent paths part by more than 50 px is printed (0: skip).
+    #[arg(long, default_value_t = 20)]
+    pub diversity: u32,
     /// Print the summary as one line of JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -67,6 +79,7 @@ struct Report<'a> {
     failed_seeds: Vec<u64>,
     written_episodes: usize,
     written_steps: usize,
+    diversity: Option<Diversity>,
     out: String,
     threads: usize,
     seconds: f64,
@@ -102,7 +115,8 @@ pub fn run(a: DemosArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let seeds = seed_range(u64::from(a.seed_start), u64::from(a.episodes))
+    let drawn = if a.solved { SOLVED_SEED_FACTOR } else { 1 };
+    let seeds = seed_range(u64::from(a.seed_start), drawn * u64::from(a.episodes))
         .context("--seed-start + --episodes")?;
     let params = expert_params(&a)?;
     if a.out.exists() && !a.force {
@@ -115,18 +129,28 @@ pub fn run(a: DemosArgs) -> Result<()> {
     let pb = progress::bar(u64::from(a.episodes), "demos");
     let failed = AtomicUsize::new(0);
     let t0 = Instant::now();
-    let run = make_demos(&params, seeds, a.threads, a.keep_failed, &|d| {
+    let tick = |d: &pusht_sim::expert::Demo| {
         if !d.success {
             let n = failed.fetch_add(1, Ordering::Relaxed) + 1;
             pb.set_message(format!("{n} failed"));
         }
         pb.inc(1);
-    })?;
+    };
+    let run = if a.solved {
+        let n = a.episodes as usize;
+        make_solved_demos(&params, u64::from(a.seed_start), n, a.threads, &tick)?
+    } else {
+        let seeds = seeds.start..seeds.start + a.episodes;
+        make_demos(&params, seeds, a.threads, a.keep_failed, &tick)?
+    };
     let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let ds = &run.dataset;
     write_dataset(ds, &a.out)?;
 
+    let diversity = (a.diversity > 0)
+        .then(|| diversity(&params, 0..a.diversity, 4, a.threads))
+        .transpose()?;
     let summary = run.summary();
     let failed_seeds = run.failed_seeds();
     let threads = if a.threads == 0 {
@@ -141,16 +165,27 @@ pub fn run(a: DemosArgs) -> Result<()> {
             failed_seeds,
             written_episodes: ds.num_episodes(),
             written_steps: ds.len(),
+            diversity,
             out: a.out.display().to_string(),
             threads,
             seconds,
         });
     }
     println!("{summary}");
+    if let Some(d) = diversity {
+        println!(
+            "diversity  {:.0} % of run pairs part by > {} px ({} starts x {} planning seeds; mean path distance {:.1} px)",
+            100.0 * d.parting_share,
+            pusht_sim::expert::PART_PX,
+            d.starts,
+            d.runs,
+            d.mean_max_gap_px
+        );
+    }
     println!(
         "time       {seconds:.1} s for {} episodes on {threads} threads ({:.3} s per episode)",
-        a.episodes,
-        seconds / f64::from(a.episodes)
+        run.demos.len(),
+        seconds / run.demos.len() as f64
     );
     let dropped = if failed_seeds.is_empty() || a.keep_failed {
         String::new()

@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use eval::reproduce::regime::run::{StudyOptions, StudyOutcome, run_study};
 use eval::reproduce::regime::spec::StudyFile;
-use eval::rollouts::spec::Shard;
 
 use crate::reproduce_cmd::Bars;
 
@@ -52,17 +51,7 @@ pub fn run(a: RegimeArgs) -> Result<()> {
     let study = StudyFile::from_toml_str(&text)
         .and_then(|f| f.check())
         .with_context(|| format!("--config {}", a.config.display()))?;
-    let shard = a
-        .shard
-        .as_deref()
-        .map(Shard::parse)
-        .transpose()?
-        .unwrap_or(Shard::ALL);
-    crate::interrupt::flag();
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build_global()
-        .context("building the thread pool")?;
+    let shard = crate::reproduce_cmd::start(a.shard.as_deref(), a.threads)?;
     let opts = StudyOptions {
         shard,
         prepare_only: a.prepare_only,

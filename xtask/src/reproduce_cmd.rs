@@ -177,17 +177,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     if a.slurm.slurm {
         return crate::slurm_cmd::run(&a.slurm, &cfg, &a.root);
     }
-    let shard = a
-        .shard
-        .as_deref()
-        .map(Shard::parse)
-        .transpose()?
-        .unwrap_or(Shard::ALL);
-    crate::interrupt::flag();
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build_global()
-        .context("building the thread pool")?;
+    let shard = start(a.shard.as_deref(), a.threads)?;
     let has = |s: ForceStage| a.force.contains(&s);
     let opts = Options {
         force: Force {
@@ -237,7 +227,19 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     }
 }
 
-pub(crate) fn git_rev() -> String {
+/// Parses `--shard` (everything when absent), installs the Ctrl-C flag and builds the global pool of
+/// `threads` workers (0: all cores).
+pub(crate) fn start(shard: Option<&str>, threads: usize) -> Result<Shard> {
+    let shard = shard.map(Shard::parse).transpose()?.unwrap_or(Shard::ALL);
+    crate::interrupt::flag();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .context("building the thread pool")?;
+    Ok(shard)
+}
+
+fn git_rev() -> String {
     std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
         .output()

@@ -14,24 +14,11 @@ use eval::rollouts::spec::Shard;
 use vqbet::train::Silent;
 use vqbet::train::TrainObserver;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("eval-pipeline-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{bytes, copy_dir, sorted_lines};
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let dst = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &dst);
-        } else {
-            std::fs::copy(e.path(), &dst).unwrap();
-        }
-    }
+fn tmp(name: &str) -> PathBuf {
+    common::tmp("pipeline", name)
 }
 
 /// Stops the pipeline once `after` progress reports of stage `what` arrived.
@@ -57,20 +44,6 @@ impl Observer for StopAfter {
 
 fn run(cfg: &ValidReproduceConfig, root: &Path, opts: &Options, obs: &mut dyn Observer) -> Run {
     reproduce(cfg, root, opts, obs).unwrap()
-}
-
-fn bytes(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-fn sorted_lines(p: &Path) -> Vec<String> {
-    let mut v: Vec<String> = String::from_utf8(bytes(p))
-        .unwrap()
-        .lines()
-        .map(str::to_string)
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]

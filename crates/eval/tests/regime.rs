@@ -1,5 +1,5 @@
 //! The regime study on the smoke preset: from nothing to the table, an interrupted grid that resumes to
-//! the same store, shards whose union gives the same table, and solved demonstrations.
+//! the same store, and shards whose union gives the same table.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -10,6 +10,13 @@ use eval::reproduce::regime::spec::{StudyFile, ValidStudy};
 use eval::rollouts::spec::Shard;
 use vqbet::train::{Silent, TrainObserver};
 
+mod common;
+use common::{copy_dir, sorted_lines as sorted};
+
+fn tmp(name: &str) -> PathBuf {
+    common::tmp("regime", name)
+}
+
 const STUDY: &str = r#"
 base = "smoke"
 [study]
@@ -18,6 +25,7 @@ noise = [0.0, 1.5]
 seeds = 2
 episodes = 2
 multimodality = true
+diversity_starts = 2
 [[study.rows]]
 label = "vanilla T=0.5"
 selector = "random"
@@ -37,13 +45,6 @@ name = "noisy"
 demos = { solved = true, expert = { exec_noise = 12.0, choice_temperature = 0.3, style_spread = 0.3 } }
 train = { data = { obs_shift_px = 4.0, obs_jitter_px = 1.0 } }
 "#;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("eval-regime-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn study() -> ValidStudy {
     StudyFile::from_toml_str(STUDY).unwrap().check().unwrap()
@@ -137,6 +138,9 @@ fn study_runs_resumes_and_shards_to_the_same_table() {
 
     // Two shards (one configuration each), then the table from the caches.
     let c = tmp("c");
+    for dir in ["data", "runs"] {
+        copy_dir(&a.join(dir), &c.join(dir));
+    }
     for index in 0..2 {
         let opts = StudyOptions {
             shard: Shard { index, count: 2 },
@@ -169,24 +173,4 @@ fn a_missing_checkpoint_with_cached_only_names_it() {
         .to_string();
     assert!(err.contains("demonstrations"), "{err}");
     let _ = std::fs::remove_dir_all(d);
-}
-
-fn sorted(p: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    let mut v: Vec<String> = text.lines().map(str::to_string).collect();
-    v.sort();
-    v
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let dst = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &dst);
-        } else {
-            std::fs::copy(e.path(), &dst).unwrap();
-        }
-    }
 }

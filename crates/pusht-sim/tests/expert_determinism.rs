@@ -73,3 +73,67 @@ fn execution_noise_is_deterministic_and_records_clean_targets() {
     let r = pusht_sim::expert::replay_episode(&mut env, 0, &a[0].state, &a[0].action).unwrap();
     assert!(!r.exact && r.max_position_error > 0.0);
 }
+
+#[test]
+fn regime_knobs_are_deterministic_and_each_changes_the_demonstrations() {
+    use pusht_sim::expert::NoiseSchedule;
+    let base = ExpertParams {
+        exec_noise: 8.0,
+        ..ExpertParams::default()
+    };
+    let plain = batch(2, base.clone());
+    let variants = [
+        ExpertParams {
+            exec_noise_schedule: NoiseSchedule::Segments { on: 10, off: 10 },
+            ..base.clone()
+        },
+        ExpertParams {
+            exec_noise_schedule: NoiseSchedule::Episodes { fraction: 0.5 },
+            ..base.clone()
+        },
+        ExpertParams {
+            exec_noise_schedule: NoiseSchedule::Uniform,
+            ..base.clone()
+        },
+        ExpertParams {
+            choice_temperature: 0.5,
+            ..base.clone()
+        },
+        ExpertParams {
+            style_spread: 0.4,
+            ..base.clone()
+        },
+        ExpertParams {
+            pause_prob: 0.3,
+            ..base.clone()
+        },
+    ];
+    for v in variants {
+        let one = batch(1, v.clone());
+        assert_eq!(one, batch(2, v.clone()), "{v:?}");
+        assert!(one != plain, "{v:?} changed nothing");
+        // Same starts: the knobs act on the plan, not on the reset.
+        assert!(
+            one.iter()
+                .zip(&plain)
+                .all(|(a, b)| a.state[0] == b.state[0])
+        );
+    }
+}
+
+#[test]
+fn episode_schedule_fraction_zero_is_the_clean_expert() {
+    use pusht_sim::expert::NoiseSchedule;
+    let off = ExpertParams {
+        exec_noise: 8.0,
+        exec_noise_schedule: NoiseSchedule::Episodes { fraction: 0.0 },
+        ..ExpertParams::default()
+    };
+    let clean = batch(2, ExpertParams::default());
+    let none = batch(2, off);
+    assert!(
+        none.iter()
+            .zip(&clean)
+            .all(|(a, b)| a.state == b.state && a.action == b.action)
+    );
+}

@@ -366,3 +366,43 @@ pub(super) fn run(
     }
     Ok(PhaseEnd::Done)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn augmentation_shifts_a_window_rigidly_and_leaves_the_agent() {
+        let a = Augment {
+            shift: std::array::from_fn(|k| if k < 18 { 0.1 } else { 0.0 }),
+            jitter: [0.0; OBS_DIM],
+        };
+        let (t, windows) = (3, 4);
+        let mut obs = vec![0.5f32; windows * t * OBS_DIM];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        a.apply(&mut obs, t, &mut rng);
+        let mut firsts = Vec::new();
+        for w in obs.chunks(t * OBS_DIM) {
+            let (dx, dy) = (w[0] - 0.5, w[1] - 0.5);
+            assert!(dx.abs() <= 0.1 && dy.abs() <= 0.1);
+            for frame in w.chunks(OBS_DIM) {
+                for (k, v) in frame.iter().enumerate() {
+                    let want = if k >= 18 {
+                        0.5
+                    } else if k % 2 == 0 {
+                        0.5 + dx
+                    } else {
+                        0.5 + dy
+                    };
+                    assert_eq!(*v, want, "dimension {k}");
+                }
+            }
+            firsts.push((dx, dy));
+        }
+        assert!(
+            firsts.windows(2).any(|p| p[0] != p[1]),
+            "one draw per window"
+        );
+    }
+}

@@ -21,9 +21,7 @@ use crate::rollouts::spec::{Shard, WorkUnit, units_of};
 use crate::rollouts::store::Store;
 use crate::rollouts::sweep::{SweepOptions, run_units};
 
-/// Start states (reset seeds) and planning seeds per start of the diversity figure.
-pub const DIVERSITY_STARTS: std::ops::Range<u32> = 0..20;
-/// Runs per start of the diversity figure.
+/// Runs (planning seeds) per start of the diversity figure.
 pub const DIVERSITY_RUNS: usize = 4;
 
 /// How [`run_study`] runs.
@@ -285,15 +283,12 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit]) -> Result<StudyTable
             }
         }
         let mut facts = demo_facts(&entry.config.paths(root)).unwrap_or_default();
-        facts.diversity = Some(
-            pusht_sim::expert::diversity(
-                entry.config.expert(),
-                DIVERSITY_STARTS,
-                DIVERSITY_RUNS,
-                0,
-            )?
-            .parting_share,
-        );
+        let starts = study.file.study.diversity_starts;
+        if starts > 0 {
+            let d =
+                pusht_sim::expert::diversity(entry.config.expert(), 0..starts, DIVERSITY_RUNS, 0)?;
+            facts.diversity = Some(d.parting_share);
+        }
         configs.push((entry.name.clone(), facts));
     }
     Ok(StudyTable {

@@ -36,8 +36,15 @@ pub struct StudySpec {
     /// Whether decisions are tested for two modes ([`crate::rollouts::multimodality`]).
     #[serde(default)]
     pub multimodality: bool,
+    /// Start states of the diversity figure ([`pusht_sim::expert::diversity`]; 0: none).
+    #[serde(default = "default_diversity_starts")]
+    pub diversity_starts: u32,
     /// The rows: a label, a selector and optionally the run's own temperature (`temperature = 0.1`).
     pub rows: Vec<toml::Table>,
+}
+
+fn default_diversity_starts() -> u32 {
+    20
 }
 
 /// One configuration: a name and partial `[demos]` / `[train]` tables merged key by key into the
