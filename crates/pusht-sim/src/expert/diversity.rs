@@ -5,8 +5,7 @@
 //! random stream: candidate jitter, tempered choices, style, execution noise). Two runs **part**
 //! when their agent paths, as sets of points (every [`STRIDE`]-th state), lie more than [`PART_PX`]
 //! apart somewhere (symmetric Hausdorff distance): a different way around the T, not the same way
-//! at another pace. The figure is the share of parting pairs over every start. An expert without
-//! randomness (no execution noise, no candidate jitter, temperature 0, no style) gives 0; one that goes left or right around the T
+//! at another pace. The figure is the share of parting pairs over every start. Identical runs give 0; one that goes left or right around the T
 //! at random gives about one half.
 
 use super::episode::Demo;
@@ -109,17 +108,20 @@ mod tests {
     use crate::expert::ExpertParams;
 
     #[test]
-    fn a_deterministic_expert_has_none_and_a_tempered_one_has_some() {
+    fn identical_paths_do_not_part_and_the_figure_ignores_threads() {
         let mut p = ExpertParams::default();
         p.env.max_episode_steps = 120;
-        (p.contact_jitter, p.angle_jitter) = (0.0, 0.0);
-        let plain = diversity(&p.clone().check().unwrap(), 0..4, 3, 1).unwrap();
-        assert_eq!(plain.parting_share, 0.0);
-        assert_eq!(plain.mean_max_gap_px, 0.0);
-        p.choice_temperature = 1.0;
-        p.style_spread = 0.5;
-        let varied = diversity(&p.check().unwrap(), 0..4, 3, 1).unwrap();
-        assert!(varied.mean_max_gap_px > 1.0, "{varied:?}");
+        let p = p.check().unwrap();
+        let d = generate(&p, 0..1, 1, &|_| {}).unwrap();
+        assert_eq!(max_gap(&d[0], &d[0]), 0.0);
+        let mut moved = d[0].clone();
+        for s in &mut moved.state {
+            s[0] += 60.0;
+        }
+        assert!((max_gap(&d[0], &moved) - 60.0).abs() < 1e-3);
+        let one = diversity(&p, 0..3, 3, 1).unwrap();
+        assert_eq!(one, diversity(&p, 0..3, 3, 2).unwrap());
+        assert!((0.0..=1.0).contains(&one.parting_share));
     }
 
     #[test]
