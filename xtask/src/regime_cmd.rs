@@ -36,6 +36,10 @@ pub struct RegimeArgs {
     /// Fail instead of making demonstrations or checkpoints.
     #[arg(long)]
     cached_only: bool,
+    /// Train and run nothing: write the table of the configurations whose grid is complete (a study
+    /// in progress or cut short), listing the others as not run.
+    #[arg(long, conflicts_with_all = ["shard", "prepare_only"])]
+    table_only: bool,
     /// Worker threads (0 = all cores; results do not depend on it).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -57,6 +61,7 @@ pub fn run(a: RegimeArgs) -> Result<()> {
         prepare_only: a.prepare_only,
         cached_only: a.cached_only,
         threads: a.threads,
+        table_only: a.table_only,
         ..StudyOptions::default()
     };
     let t0 = Instant::now();

@@ -89,6 +89,13 @@ fn study_runs_resumes_and_shards_to_the_same_table() {
     // Every configuration × row × AH × η has its cell, with the episodes the grid names.
     assert_eq!(table.cells.len(), 2 * 3 * 2 * 2);
     assert!(table.cells.iter().all(|c| c.episodes == 4));
+    // The intervals are in % and hold the rate.
+    assert!(
+        table.cells.iter().all(|c| 0.0 <= c.ci.0
+            && c.ci.0 <= c.success
+            && c.success <= c.ci.1
+            && c.ci.1 <= 100.0)
+    );
     assert!(table.cells.iter().all(|c| c.multimodal.is_some()));
     let tvd = table.cell("noisy", "TV-BID", 1, 0.0).unwrap();
     assert!(tvd.mean_tvd.is_some());
@@ -172,5 +179,27 @@ fn a_missing_checkpoint_with_cached_only_names_it() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("demonstrations"), "{err}");
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn table_only_lists_what_has_not_run() {
+    let s = study();
+    let d = tmp("partial");
+    let opts = StudyOptions {
+        table_only: true,
+        ..StudyOptions::default()
+    };
+    let StudyOutcome::Table { table, .. } = run_study(&s, &d, &opts, &mut Silent).unwrap() else {
+        panic!("no table")
+    };
+    assert_eq!(table.not_run, ["as-is", "noisy"]);
+    assert!(table.cells.is_empty());
+    assert!(
+        table
+            .to_markdown()
+            .starts_with("Partial table: not run yet: as-is, noisy.")
+    );
+    assert!(!d.join("runs").exists(), "nothing trained");
     let _ = std::fs::remove_dir_all(d);
 }

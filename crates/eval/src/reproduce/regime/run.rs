@@ -39,6 +39,9 @@ pub struct StudyOptions {
     pub threads: usize,
     /// Lockstep batch size (results do not depend on it).
     pub lockstep: Lockstep,
+    /// Train and run nothing: write the table of the configurations whose grid is complete, listing
+    /// the others as not run (a study in progress, or one cut short).
+    pub table_only: bool,
 }
 
 impl Default for StudyOptions {
@@ -49,6 +52,7 @@ impl Default for StudyOptions {
             cached_only: false,
             threads: 0,
             lockstep: Lockstep::default(),
+            table_only: false,
         }
     }
 }
@@ -116,6 +120,9 @@ pub fn run_study(
 ) -> Result<StudyOutcome> {
     let all = units(study);
     for (i, entry) in study.entries.iter().enumerate() {
+        if opts.table_only {
+            break;
+        }
         if opts.shard != Shard::ALL && i % opts.shard.count != opts.shard.index {
             continue;
         }
@@ -168,7 +175,7 @@ pub fn run_study(
         obs.message("shard done: rerun without --shard to write the table");
         return Ok(StudyOutcome::ShardDone);
     }
-    let table = table(study, root, &all)?;
+    let table = table(study, root, &all, opts.table_only)?;
     let dir = root.join("results").join("regime");
     let stem = format!("study-{}", study.fingerprint());
     let md = dir.join(format!("{stem}.md"));
@@ -234,18 +241,28 @@ fn grid(
     Ok((p.done, p.total))
 }
 
-/// The table of every configuration from their stores; an error names a missing unit.
-fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit]) -> Result<StudyTable> {
+/// The table of every configuration from their stores; an error names a missing unit, unless
+/// `partial`: then configurations with missing units are listed as not run.
+fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit], partial: bool) -> Result<StudyTable> {
     let s = &study.file.study;
     let resamples = study
         .entries
         .first()
         .map_or(1000, |e| e.config.report.bootstrap);
     let mut cells = Vec::new();
-    let mut configs = Vec::new();
+    let (mut configs, mut not_run) = (Vec::new(), Vec::new());
     for entry in &study.entries {
         let path = store_path(entry, root);
-        let store: Store<UnitRecord> = Store::open(&path)?;
+        let store: Store<UnitRecord> = if path.exists() || !partial {
+            Store::open(&path)?
+        } else {
+            not_run.push(entry.name.clone());
+            continue;
+        };
+        if partial && all.iter().any(|u| !store.contains(&u.key())) {
+            not_run.push(entry.name.clone());
+            continue;
+        }
         let mut records = Vec::with_capacity(all.len());
         for u in all {
             records.push(store.get(&u.key()).ok_or_else(|| {
@@ -296,6 +313,7 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit]) -> Result<StudyTable
         ah: s.ah.clone(),
         noise: s.noise.clone(),
         configs,
+        not_run,
         cells,
     })
 }

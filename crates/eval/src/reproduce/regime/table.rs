@@ -48,7 +48,7 @@ pub struct StudyCell {
     pub successes: usize,
     /// Success rate, %.
     pub success: f64,
-    /// 95 % bootstrap interval of the success rate over episodes within seeds, %.
+    /// 95 % bootstrap interval of the success rate (episodes resampled within seeds), %.
     pub ci: (f64, f64),
     /// Mean over episodes of the per-episode mean TVD̄ (selectors that estimate one).
     pub mean_tvd: Option<f64>,
@@ -69,6 +69,9 @@ pub struct StudyTable {
     pub noise: Vec<f64>,
     /// Configuration names in order, with their demonstrations' facts.
     pub configs: Vec<(String, DemoFacts)>,
+    /// Configurations of the study whose grid is not complete (a partial table).
+    #[serde(default)]
+    pub not_run: Vec<String>,
     /// Every cell, configuration-major.
     pub cells: Vec<StudyCell>,
 }
@@ -113,7 +116,7 @@ impl StudyCell {
             episodes,
             successes,
             success: 100.0 * successes as f64 / episodes.max(1) as f64,
-            ci: (100.0 * lo, 100.0 * hi),
+            ci: (lo, hi),
             mean_tvd: mean(&tvd),
             noise_px: mean(&px),
             multimodal: mean(&mm),
@@ -150,6 +153,12 @@ impl StudyTable {
     /// configuration its demonstrations, noise size, multimodality and targets.
     pub fn to_markdown(&self) -> String {
         let mut out = String::new();
+        if !self.not_run.is_empty() {
+            out.push_str(&format!(
+                "Partial table: not run yet: {}.\n\n",
+                self.not_run.join(", ")
+            ));
+        }
         let cols: Vec<(usize, f64)> = self
             .ah
             .iter()
