@@ -115,6 +115,7 @@ pub fn run(a: DemosArgs) -> Result<()> {
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    // The seeds that may run: `--episodes` of them, or up to the solved mode's cap.
     let drawn = if a.solved { SOLVED_SEED_FACTOR } else { 1 };
     let seeds = seed_range(u64::from(a.seed_start), drawn * u64::from(a.episodes))
         .context("--seed-start + --episodes")?;
@@ -140,7 +141,6 @@ pub fn run(a: DemosArgs) -> Result<()> {
         let n = a.episodes as usize;
         make_solved_demos(&params, u64::from(a.seed_start), n, a.threads, &tick)?
     } else {
-        let seeds = seeds.start..seeds.start + a.episodes;
         make_demos(&params, seeds, a.threads, a.keep_failed, &tick)?
     };
     let seconds = t0.elapsed().as_secs_f64();

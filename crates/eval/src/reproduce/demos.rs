@@ -147,7 +147,7 @@ pub fn make_solved_demos(
 }
 
 /// Where the facts of the demonstrations at `dataset` are kept: `<dataset stem>.facts.json` beside it.
-pub fn summary_path(dataset: &Path) -> std::path::PathBuf {
+pub fn facts_path(dataset: &Path) -> std::path::PathBuf {
     let stem = dataset
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

@@ -229,7 +229,7 @@ impl<'a> Pipeline<'a> {
                 )));
             }
             demos::write_dataset(&run.dataset, &path)?;
-            let facts = demos::summary_path(&path);
+            let facts = demos::facts_path(&path);
             let json = serde_json::to_vec_pretty(&run.facts())
                 .map_err(|e| EvalError::Records(e.to_string()))?;
             vqbet::files::write_atomic(&facts, &json).map_err(|e| EvalError::io(&facts, e))?;

@@ -119,7 +119,7 @@ impl Planner {
 
     fn speeds(&self, push: f64) -> Speeds {
         Speeds {
-            cruise: self.p.cruise_speed * self.style.speed_scale,
+            cruise: self.cruise_speed(),
             entry: self.p.entry_speed * self.style.speed_scale,
             push,
             max_turn: self.p.max_turn,
@@ -180,6 +180,11 @@ impl Planner {
         Ok(Some(self.tempered_choice(top, options, rng)))
     }
 
+    /// Cruise speed of the episode (its style's scale applied).
+    fn cruise_speed(&self) -> f64 {
+        self.p.cruise_speed * self.style.speed_scale
+    }
+
     /// Push speed `si` of the episode (its style's scale applied).
     fn push_speed(&self, si: usize) -> f64 {
         self.p.push_speeds[si] * self.style.speed_scale
@@ -194,14 +199,12 @@ impl Planner {
         rng: &mut R,
     ) -> Plan {
         let t = self.p.choice_temperature;
-        let weights: Vec<f64> = options
-            .iter()
-            .map(|(s, _)| ((s / top - 1.0) / t).exp())
-            .collect();
-        let mut u = rng.random::<f64>() * weights.iter().sum::<f64>();
+        let weight = |s: f64| ((s / top - 1.0) / t).exp();
+        let mut u = rng.random::<f64>() * options.iter().map(|(s, _)| weight(*s)).sum::<f64>();
         let mut pick = options.len() - 1;
-        for (i, w) in weights.iter().enumerate() {
-            if u < *w {
+        for (i, (s, _)) in options.iter().enumerate() {
+            let w = weight(*s);
+            if u < w {
                 pick = i;
                 break;
             }
@@ -249,8 +252,7 @@ impl Planner {
                 (Some(h), Some(d)) => angle_between(h, d) / self.p.max_turn,
                 _ => 0.0,
             };
-            let cruise = self.p.cruise_speed * self.style.speed_scale;
-            let approach = (route.length + self.p.entry_length) / cruise + turn;
+            let approach = (route.length + self.p.entry_length) / self.cruise_speed() + turn;
             let edge = self.cands[ci].edge;
             for si in 0..self.p.push_speeds.len() {
                 let v = self.push_speed(si);

@@ -159,7 +159,7 @@ pub fn run_study(
         if opts.prepare_only || obs.should_stop() {
             continue;
         }
-        let (done, total) = grid(study, entry, root, &all, &run.paths, opts, obs)?;
+        let (done, total) = grid(entry, root, &all, &run.paths, opts, obs)?;
         if done < total {
             return Ok(StudyOutcome::Interrupted {
                 config: entry.name.clone(),
@@ -192,7 +192,6 @@ pub fn run_study(
 
 /// Runs `entry`'s missing grid units; returns (units stored, units in the grid).
 fn grid(
-    study: &ValidStudy,
     entry: &ValidEntry,
     root: &Path,
     all: &[WorkUnit],
@@ -217,7 +216,6 @@ fn grid(
     let runs = entry.config.runs_for(Stage::Test, all)?;
     let stop = AtomicBool::new(false);
     let label = format!("grid {}", entry.name);
-    let _ = study;
     let p = run_units(
         all,
         &runs,
@@ -318,9 +316,9 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit], partial: bool) -> Re
     })
 }
 
-/// The demonstrations' facts from the summary the pipeline writes beside them
-/// ([`crate::reproduce::demos::summary_path`]); `None` when it is missing.
+/// The demonstrations' facts from the file the pipeline writes beside them
+/// ([`crate::reproduce::demos::facts_path`]); `None` when it is missing.
 fn demo_facts(paths: &Paths) -> Option<DemoFacts> {
-    let text = std::fs::read(crate::reproduce::demos::summary_path(&paths.dataset)).ok()?;
+    let text = std::fs::read(crate::reproduce::demos::facts_path(&paths.dataset)).ok()?;
     serde_json::from_slice(&text).ok()
 }
