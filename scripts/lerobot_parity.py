@@ -10,7 +10,7 @@ Steps (from the repository root):
     # 1. a seeded random checkpoint folder in LeRobot 0.4's layout, written by the Rust side
     cargo run --release -p lerobot-vqbet --example random_checkpoint -- /tmp/lr-ckpt --seed 2024
     # 2. five Push-T frames rendered by pusht-sim (gym-pusht's 96 x 96 `pixels`) and the agent positions
-    cargo run --release -p integration-tests --example lerobot_frames -- /tmp/lr-frames
+    cargo run --release -p pusht-sim --example lerobot_frames -- /tmp/lr-frames
     # 3. LeRobot builds its VQBeTPolicy from config.json, loads the weights with strict=True (every name
     #    and shape must match LeRobot's modules), writes its own processor files into the folder, and
     #    records the intermediate outputs on the frames
@@ -142,7 +142,7 @@ def record(args):
         "torch": torch.__version__,
         "python": sys.version.split()[0],
         "checkpoint": "random weights from `cargo run --release -p lerobot-vqbet --example random_checkpoint -- DIR --seed 2024` (full Push-T size, 2024-era architecture: GroupNorm, 3 action-query tokens)",
-        "frames": "`cargo run --release -p integration-tests --example lerobot_frames -- DIR` (seed %d)" % states_json["seed"],
+        "frames": "`cargo run --release -p pusht-sim --example lerobot_frames -- DIR` (seed %d)" % states_json["seed"],
         "fixed_codes": FIXED_CODES,
         "outputs": {k: list(v.shape) for k, v in out.items()},
     }

@@ -1,9 +1,11 @@
-//! `cargo xtask eval`: score a VQ-BeT checkpoint on Push-T with any selector, action horizon and noise.
+//! `cargo xtask eval`: score a VQ-BeT checkpoint (or a LeRobot VQ-BeT folder, `--policy lerobot:DIR`) on
+//! Push-T with any selector, action horizon and noise.
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use eval::rollouts::lerobot::LerobotPolicy;
 use eval::rollouts::lockstep::Lockstep;
 use eval::rollouts::noise::NoiseParams;
 use eval::rollouts::policy::{ChunkPolicy, PolicyPair, VqBetPolicy};
@@ -28,9 +30,14 @@ reset with seeds --seed-start + i; at every decision (each --ah steps) the polic
 )]
 pub struct EvalArgs {
     /// Strong policy checkpoint (safetensors).
+    #[arg(long, required_unless_present = "policy", conflicts_with = "policy")]
+    checkpoint: Option<PathBuf>,
+    /// Strong policy as `lerobot:DIR`: a LeRobot VQ-BeT checkpoint folder (config.json +
+    /// model.safetensors, 2024 hub or LeRobot 0.4 layout) observing 96 x 96 frames.
     #[arg(long)]
-    checkpoint: PathBuf,
-    /// Weak policy checkpoint for forward contrast (default: weak.safetensors beside --checkpoint).
+    policy: Option<String>,
+    /// Weak policy checkpoint for forward contrast (default: weak.safetensors beside --checkpoint);
+    /// `lerobot:DIR` with `--policy lerobot:DIR`.
     #[arg(long)]
     weak: Option<PathBuf>,
     /// Selector: random (vanilla), coherence, contrast, bid, tv-bid, sw-bid, bid-reference, or the
@@ -112,13 +119,57 @@ pub fn run(a: EvalArgs) -> Result<()> {
         env_seed_start: a.seed_start,
         ..RolloutParams::default()
     };
-    let (strong, weak) = load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
-    let run = ValidRun::new(
-        config,
-        &rollout,
-        &bid::Params::default(),
-        strong.chunk_len(),
-    )?;
+    match (&a.policy, &a.checkpoint) {
+        (Some(spec), _) => {
+            let (strong, weak) = load_lerobot(spec, a.weak.as_deref(), &a.selector, &selector)?;
+            evaluate(&a, config, &rollout, strong, weak)
+        }
+        (None, Some(checkpoint)) => {
+            let (strong, weak) =
+                load_policies(checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
+            evaluate(&a, config, &rollout, strong, weak)
+        }
+        (None, None) => bail!("--checkpoint or --policy is required"),
+    }
+}
+
+/// `lerobot:DIR` → `DIR`.
+fn lerobot_dir(spec: &str, flag: &str) -> Result<PathBuf> {
+    match spec.strip_prefix("lerobot:") {
+        Some(dir) if !dir.is_empty() => Ok(PathBuf::from(dir)),
+        _ => bail!("{flag} must be lerobot:DIR (a LeRobot VQ-BeT checkpoint folder), got {spec:?}"),
+    }
+}
+
+/// Loads `--policy lerobot:DIR` and, when `selector` uses one, `--weak lerobot:DIR`.
+fn load_lerobot(
+    spec: &str,
+    weak: Option<&Path>,
+    name: &str,
+    selector: &SelectorSpec,
+) -> Result<(LerobotPolicy, LerobotPolicy)> {
+    let strong = LerobotPolicy::load(&lerobot_dir(spec, "--policy")?).context("--policy")?;
+    if !selector.needs_weak() {
+        return Ok((strong.clone(), strong));
+    }
+    let Some(weak) = weak else {
+        bail!("--weak lerobot:DIR is required (selector {name} needs a weak policy)");
+    };
+    let dir = lerobot_dir(&weak.to_string_lossy(), "--weak")?;
+    let weak = LerobotPolicy::load(&dir).with_context(|| format!("--weak (selector {name})"))?;
+    Ok((strong, weak))
+}
+
+/// Runs the episodes of `eval` with the loaded policies and prints the summary.
+fn evaluate<P: ChunkPolicy + Sync>(
+    a: &EvalArgs,
+    config: RunConfig,
+    rollout: &RolloutParams,
+    strong: P,
+    weak: P,
+) -> Result<()> {
+    let selector = config.selector.clone();
+    let run = ValidRun::new(config, rollout, &bid::Params::default(), strong.chunk_len())?;
     let lockstep = Lockstep::new(a.batch).context("--batch")?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
@@ -159,6 +210,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         "temperature": a.sampling.temperature,
         "seed_start": a.seed_start,
         "seed": a.seed,
+        "policy": a.policy.clone().unwrap_or_else(|| format!("vqbet:{}", a.checkpoint.as_deref().unwrap_or(Path::new("")).display())),
         "wall_s": start.elapsed().as_secs_f64(),
     });
     if let (Some(o), serde_json::Value::Object(e)) = (out.as_object_mut(), extra) {

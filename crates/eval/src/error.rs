@@ -57,6 +57,15 @@ pub enum EvalError {
         /// The cause.
         source: vqbet::Error,
     },
+    /// A LeRobot VQ-BeT checkpoint folder could not be loaded or sampled (the `lerobot_vqbet` message
+    /// names the file, field or tensor).
+    #[error("LeRobot policy {}: {source}", path.display())]
+    Lerobot {
+        /// The checkpoint folder.
+        path: PathBuf,
+        /// The cause.
+        source: lerobot_vqbet::Error,
+    },
     /// A configuration file is not valid TOML for its schema.
     #[error("config TOML: {0}")]
     Toml(#[from] toml::de::Error),

@@ -153,14 +153,14 @@ impl Config {
             message: e.to_string(),
         })?;
         let r = Reader { v: &v, path };
-        if let Some(t) = v.get("type") {
-            if t.as_str() != Some("vqbet") {
-                return Err(Error::config(
-                    path,
-                    "type",
-                    format!("{t}: not a VQ-BeT policy"),
-                ));
-            }
+        if let Some(t) = v.get("type")
+            && t.as_str() != Some("vqbet")
+        {
+            return Err(Error::config(
+                path,
+                "type",
+                format!("{t}: not a VQ-BeT policy"),
+            ));
         }
         let layout = if v.get("input_features").is_some() {
             Layout::V04
@@ -284,7 +284,7 @@ impl Config {
 
     /// Cross-field checks.
     fn check(&self, path: &Path) -> Result<()> {
-        if self.gpt_hidden_dim % self.gpt_n_head != 0 {
+        if !self.gpt_hidden_dim.is_multiple_of(self.gpt_n_head) {
             return Err(Error::config(
                 path,
                 "gpt_n_head",

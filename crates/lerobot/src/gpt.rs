@@ -102,6 +102,17 @@ impl Gpt {
 
     /// Outputs (`seqs * len x out_dim`) of `seqs` sequences of `len` tokens (`seqs * len x input`).
     pub fn forward(&self, tokens: &[f32], seqs: usize, len: usize) -> Vec<f32> {
+        self.run(tokens, seqs, len, false)
+    }
+
+    /// The outputs of the last token of each sequence only (`seqs x out_dim`): the same bits as the
+    /// corresponding rows of [`forward`](Self::forward), without the last block's attention output,
+    /// MLP and head on the other tokens.
+    pub fn forward_last(&self, tokens: &[f32], seqs: usize, len: usize) -> Vec<f32> {
+        self.run(tokens, seqs, len, true)
+    }
+
+    fn run(&self, tokens: &[f32], seqs: usize, len: usize, last_only: bool) -> Vec<f32> {
         let (h, rows) = (self.hidden, seqs * len);
         let mut x = vec![0.0; rows * h];
         self.wte.forward(tokens, rows, &mut x);
@@ -117,29 +128,45 @@ impl Gpt {
         }
         let mut a = vec![0.0; rows * h];
         let mut qkv = vec![0.0; rows * 3 * h];
-        let mut y = vec![0.0; rows * h];
-        let mut o = vec![0.0; rows * h];
-        let mut f = vec![0.0; rows * 4 * h];
-        for b in &self.blocks {
+        for (l, b) in self.blocks.iter().enumerate() {
             layer_norm(&x, &b.ln1.0, &b.ln1.1, h, &mut a);
             b.c_attn.forward(&a, rows, &mut qkv);
-            self.attention(&qkv, seqs, len, &mut y);
-            b.c_proj.forward(&y, rows, &mut o);
+            // The last block of a last-token pass keeps only the rows it still needs.
+            let first = if last_only && l + 1 == self.blocks.len() {
+                len - 1
+            } else {
+                0
+            };
+            if first > 0 {
+                x = (0..seqs)
+                    .flat_map(|s| x[(s * len + first) * h..(s + 1) * len * h].to_vec())
+                    .collect();
+            }
+            let r = seqs * (len - first);
+            let mut y = vec![0.0; r * h];
+            self.attention(&qkv, seqs, len, first, &mut y);
+            let mut o = vec![0.0; r * h];
+            b.c_proj.forward(&y, r, &mut o);
             x.iter_mut().zip(&o).for_each(|(x, o)| *x += o);
+            a.resize(r * h, 0.0);
             layer_norm(&x, &b.ln2.0, &b.ln2.1, h, &mut a);
-            b.fc.forward(&a, rows, &mut f);
+            let mut f = vec![0.0; r * 4 * h];
+            b.fc.forward(&a, r, &mut f);
             f.iter_mut().for_each(|v| *v = gelu(*v));
-            b.proj.forward(&f, rows, &mut o);
+            b.proj.forward(&f, r, &mut o);
             x.iter_mut().zip(&o).for_each(|(x, o)| *x += o);
         }
+        let r = x.len() / h;
+        a.resize(r * h, 0.0);
         layer_norm(&x, &self.ln_f.0, &self.ln_f.1, h, &mut a);
-        let mut out = vec![0.0; rows * self.out_dim];
-        self.lm_head.forward(&a, rows, &mut out);
+        let mut out = vec![0.0; r * self.out_dim];
+        self.lm_head.forward(&a, r, &mut out);
         out
     }
 
-    /// Causal multi-head attention of `q, k, v` (`rows x 3h`, torch's `split` order) into `y`.
-    fn attention(&self, qkv: &[f32], seqs: usize, len: usize, y: &mut [f32]) {
+    /// Causal multi-head attention of `q, k, v` (`rows x 3h`, torch's `split` order) into `y`, for
+    /// the queries `first..len` of each sequence.
+    fn attention(&self, qkv: &[f32], seqs: usize, len: usize, first: usize, y: &mut [f32]) {
         let (h, nh) = (self.hidden, self.n_head);
         let hs = h / nh;
         let scale = 1.0 / (hs as f32).sqrt();
@@ -147,7 +174,7 @@ impl Gpt {
         for s in 0..seqs {
             let row = |i: usize| &qkv[(s * len + i) * 3 * h..][..3 * h];
             for head in 0..nh {
-                for i in 0..len {
+                for i in first..len {
                     let q = &row(i)[head * hs..][..hs];
                     // Plain products (no FMA: scalar code rounds the same on every CPU).
                     for j in 0..=i {
@@ -161,7 +188,7 @@ impl Gpt {
                         *wj = (*wj - m).exp();
                         sum += *wj;
                     }
-                    let out = &mut y[(s * len + i) * h + head * hs..][..hs];
+                    let out = &mut y[(s * (len - first) + i - first) * h + head * hs..][..hs];
                     for (e, o) in out.iter_mut().enumerate() {
                         let mut acc = 0.0f64;
                         for j in 0..=i {

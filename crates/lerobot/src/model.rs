@@ -175,12 +175,7 @@ impl Model {
     /// GPT outputs at the newest step's action query of `seqs` windows given their tokens
     /// (`seqs x query_window() x input`).
     pub fn query_features(&self, tokens: &[f32], seqs: usize) -> Vec<f32> {
-        let len = self.query_window();
-        let out = self.gpt.forward(tokens, seqs, len);
-        let o = self.cfg.gpt_output_dim;
-        (0..seqs)
-            .flat_map(|s| out[(s * len + len - 1) * o..][..o].to_vec())
-            .collect()
+        self.gpt.forward_last(tokens, seqs, self.query_window())
     }
 
     /// Every intermediate output of one window (`frames`: `n` frames `H x W x 3`; `states`: `n x

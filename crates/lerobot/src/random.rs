@@ -242,8 +242,11 @@ pub fn random_tensors(cfg: &Config, seed: u64) -> Vec<RawTensor> {
     g.out
 }
 
-/// The statistics as tensors: 2024 buffer names (`((name, shape), values)`).
-fn stat_tensors(cfg: &Config) -> Vec<((String, Vec<usize>), Vec<f32>)> {
+/// A named tensor: `((name, shape), values)`.
+type Named = ((String, Vec<usize>), Vec<f32>);
+
+/// The statistics as tensors under their 2024 buffer names.
+fn stat_tensors(cfg: &Config) -> Vec<Named> {
     let mut out = Vec::new();
     let img = format!(
         "normalize_inputs.buffer_{}",

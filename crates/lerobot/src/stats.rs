@@ -247,14 +247,14 @@ fn processor_state(dir: &Path, file: &str, registry: &str) -> Result<Tensors> {
         .iter()
         .find(|s| s.get("registry_name").and_then(Value::as_str) == Some(registry))
         .ok_or_else(|| Error::config(&path, "steps", format!("no `{registry}` step")))?;
-    if let Some(eps) = step.pointer("/config/eps").and_then(Value::as_f64) {
-        if (eps as f32) != EPS {
-            return Err(Error::config(
-                &path,
-                "steps.config.eps",
-                format!("{eps}: only 1e-8 is supported"),
-            ));
-        }
+    if let Some(eps) = step.pointer("/config/eps").and_then(Value::as_f64)
+        && (eps as f32) != EPS
+    {
+        return Err(Error::config(
+            &path,
+            "steps.config.eps",
+            format!("{eps}: only 1e-8 is supported"),
+        ));
     }
     let state = step
         .get("state_file")

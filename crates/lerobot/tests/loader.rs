@@ -10,6 +10,9 @@ use lerobot_vqbet::config::Layout;
 use lerobot_vqbet::random::{random_tensors, to_bytes, write_folder};
 use lerobot_vqbet::{Model, WEIGHTS_FILE};
 
+/// An edit of a parsed `config.json`.
+type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+
 fn load_err(dir: &Path) -> String {
     Model::load(dir).map(|_| ()).unwrap_err().to_string()
 }
@@ -125,7 +128,7 @@ fn unsupported_or_missing_config_values_and_files_are_named() {
     let dir = temp_dir("config");
     write_folder(&dir, &cfg, 1).unwrap();
     let original = std::fs::read_to_string(dir.join("config.json")).unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         (
             "vision_backbone",
             Box::new(|v| v["vision_backbone"] = "resnet34".into()),

@@ -1,6 +1,6 @@
 //! Rollouts: a chunked policy, a selector and action noise, run on Push-T into per-episode records.
 //!
-//! Takes a [`policy::ChunkPolicy`] (VQ-BeT or the scripted pusher), a [`spec::RunConfig`] (AH, η,
+//! Takes a [`policy::ChunkPolicy`] (VQ-BeT, LeRobot's image VQ-BeT ([`lerobot`]) or the scripted pusher), a [`spec::RunConfig`] (AH, η,
 //! selector) or a list of [`spec::WorkUnit`]s, and checked [`rollout::RolloutParams`]. Gives
 //! [`records::EpisodeResult`]s (success, coverage, TVD̄, σ, latent difference, noise size), grouped into
 //! [`records::UnitRecord`]s and appended to a crash-safe [`store::Store`] by [`sweep::run_units`].
@@ -9,6 +9,7 @@
 //! [`serve`] answers decisions for a caller that owns the environment.
 
 pub mod bench;
+pub mod lerobot;
 pub mod lockstep;
 pub mod multimodality;
 pub mod noise;

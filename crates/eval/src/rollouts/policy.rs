@@ -74,6 +74,30 @@ pub trait ChunkPolicy: Clone + Send {
         out: &mut PolicySamples,
     ) -> Result<()>;
 
+    /// Whether the policy observes frames (LeRobot's image VQ-BeT): the rollout then draws its samples
+    /// with [`sample_states`](Self::sample_states), one window at a time.
+    fn pixels(&self) -> bool {
+        false
+    }
+
+    /// Draws `n` chunks for the window of the last simulator states (`[agent x, agent y, block x,
+    /// block y, block angle]`, oldest first), from which a pixel policy renders its frames. The
+    /// default refuses: keypoint policies are sampled with [`sample`](Self::sample).
+    fn sample_states(
+        &mut self,
+        states: &[[f64; 5]; OBS_WINDOW],
+        n: usize,
+        temperature: f32,
+        rng: &mut ChaCha8Rng,
+        out: &mut PolicySamples,
+    ) -> Result<()> {
+        let _ = (states, n, temperature, rng, out);
+        Err(EvalError::invalid(
+            "policy",
+            "this policy observes keypoints, not simulator states",
+        ))
+    }
+
     /// The batched part of a lockstep decision ([`crate::rollouts::lockstep`]): whatever can be shared by all
     /// `windows` at `temperature` (VQ-BeT: one GPT + heads forward over every window). Followed by one
     /// [`draw_prepared`](Self::draw_prepared) per window. The default does nothing.

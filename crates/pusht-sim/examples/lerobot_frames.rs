@@ -2,7 +2,7 @@
 //! (gym-pusht's `pixels`, rendered by `pusht_sim::render::Renderer`) as PNGs and the agent
 //! positions as JSON, from the legacy reset of a seed and a fixed push.
 //!
-//! `cargo run --release -p integration-tests --example lerobot_frames -- OUT_DIR [SEED]`
+//! `cargo run --release -p pusht-sim --example lerobot_frames -- OUT_DIR [SEED]`
 
 use pusht_sim::render::{Frame, Renderer, Scene, encode_png};
 use pusht_sim::{EnvParams, PushTEnv};

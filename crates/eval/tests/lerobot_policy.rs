@@ -1,0 +1,123 @@
+//! LeRobot's image VQ-BeT in rollouts: the pixel path (frames rendered from the simulator states)
+//! gives the same records whatever the lockstep batch and thread count, equals the one-episode
+//! path, and a keypoint window is refused.
+
+use std::sync::Arc;
+
+use eval::rollouts::lerobot::LerobotPolicy;
+use eval::rollouts::lockstep::{Job, Lockstep, run_jobs};
+use eval::rollouts::noise::NoiseParams;
+use eval::rollouts::policy::{ChunkPolicy, PolicyPair, PolicySamples};
+use eval::rollouts::records::EpisodeResult;
+use eval::rollouts::rollout::{RolloutParams, ValidRun, run_episode};
+use eval::rollouts::spec::{RunConfig, SelectorSpec};
+use lerobot_vqbet::config::{Config, Layout};
+use lerobot_vqbet::random::{random_tensors, to_bytes};
+use lerobot_vqbet::weights::Tensors;
+use pusht_sim::{EnvParams, PushTEnv};
+use rand::SeedableRng;
+
+fn policy(seed: u64) -> LerobotPolicy {
+    let mut cfg = Config::pusht(Layout::Y2024);
+    (
+        cfg.gpt_n_layer,
+        cfg.gpt_n_head,
+        cfg.gpt_hidden_dim,
+        cfg.gpt_input_dim,
+        cfg.gpt_output_dim,
+    ) = (1, 2, 32, 32, 32);
+    cfg.gpt_block_size = 32;
+    let t = Tensors::from_bytes(&to_bytes(&random_tensors(&cfg, seed)), "random".as_ref()).unwrap();
+    let model = lerobot_vqbet::Model::from_tensors(cfg, t, None).unwrap();
+    LerobotPolicy::new(Arc::new(model)).unwrap()
+}
+
+fn runs() -> Vec<ValidRun> {
+    [
+        (3, SelectorSpec::TvBid { s: 1.0, bins: 12 }),
+        (1, SelectorSpec::Random),
+    ]
+    .into_iter()
+    .map(|(ah, selector)| {
+        let c = RunConfig {
+            ah,
+            noise: 0.5,
+            selector,
+            temperature: None,
+        };
+        let r = RolloutParams {
+            n_samples: 4,
+            n_weak: 4,
+            temperature: 0.5,
+            max_steps: 6,
+            noise: NoiseParams::official(0.5),
+            ..RolloutParams::default()
+        };
+        ValidRun::new(c, &r, &bid::Params::default(), 5).unwrap()
+    })
+    .collect()
+}
+
+fn lockstep(threads: usize, batch: usize, jobs: &[Job<'_>]) -> Vec<EpisodeResult> {
+    let (s, w) = (policy(1), policy(2));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        run_jobs(
+            jobs,
+            PolicyPair {
+                strong: &s,
+                weak: &w,
+            },
+            &EnvParams::default(),
+            Lockstep::new(batch).unwrap(),
+            &|_| {},
+        )
+        .unwrap()
+    })
+}
+
+#[test]
+fn pixel_rollouts_do_not_depend_on_batch_or_threads_and_equal_the_one_episode_path() {
+    let runs = runs();
+    let jobs: Vec<Job> = runs
+        .iter()
+        .flat_map(|run| {
+            (0..2).map(move |episode| Job {
+                run,
+                seed: 3,
+                episode,
+            })
+        })
+        .collect();
+    let reference = lockstep(1, 1, &jobs);
+    assert!(
+        reference.iter().any(|r| r.mean_tvd.is_some()),
+        "TV-BID used the weak policy"
+    );
+    assert_eq!(lockstep(2, 3, &jobs), reference);
+    let (mut s, mut w) = (policy(1), policy(2));
+    let mut env = PushTEnv::new(EnvParams::default()).unwrap();
+    for (job, want) in jobs.iter().zip(&reference) {
+        let weak = job.run.config().selector.needs_weak().then_some(&mut w);
+        let got =
+            run_episode(&mut env, &mut s, weak, job.run, job.seed, job.episode, None).unwrap();
+        assert_eq!(&got, want);
+    }
+    assert!(s.inner().frames_encoded() > 0);
+}
+
+#[test]
+fn a_pixel_policy_refuses_keypoint_windows() {
+    let mut p = policy(1);
+    assert!(p.pixels());
+    let mut out = PolicySamples::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let e = p
+        .sample(&[[0.0; 20]; 5], 4, 1.0, &mut rng, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("policy"), "{e}");
+}
