@@ -97,7 +97,7 @@ impl Tensors {
     pub fn take(&mut self, name: &str, shape: &[usize]) -> Result<Vec<f32>> {
         let e = self
             .left
-            .remove(name)
+            .get(name)
             .ok_or_else(|| Error::tensor(&self.path, name, "missing"))?;
         if e.shape != shape {
             return Err(Error::tensor(
@@ -113,6 +113,7 @@ impl Tensors {
                 format!("dtype {:?}, expected F32", e.dtype),
             ));
         }
+        let e = self.left.remove(name).expect("present");
         Ok(e.bytes
             .chunks_exact(4)
             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))

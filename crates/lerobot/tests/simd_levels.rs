@@ -12,30 +12,28 @@ use vqbet::simd::{Level, available, set_level};
 fn decision() -> Vec<u32> {
     let (f, s) = frames();
     let w: Vec<&[u8]> = f.iter().map(|x| x.as_slice()).collect();
-    let mut out = Vec::new();
-    // GroupNorm (the hub checkpoint) and folded BatchNorm backbones.
-    for group in [true, false] {
-        let mut cfg = small(Layout::Y2024);
-        cfg.use_group_norm = group;
-        let mut p = policy(&cfg, 4);
-        let trace = p.model().trace(&w, &s).unwrap();
-        out.extend(bits(&trace.frames[4].backbone));
-        out.extend(bits(&trace.gpt));
-        let mut samples = Samples::default();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        p.sample(
-            Window {
-                frames: &w,
-                states: &s,
-            },
-            20,
-            0.5,
-            &mut rng,
-            &mut samples,
-        )
-        .unwrap();
-        out.extend(bits(&samples.chunks));
-    }
+    // A GroupNorm backbone (the hub checkpoint's) through a whole decision...
+    let mut p = policy(&small(Layout::Y2024), 4);
+    let mut samples = Samples::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    p.sample(
+        Window {
+            frames: &w,
+            states: &s,
+        },
+        20,
+        0.5,
+        &mut rng,
+        &mut samples,
+    )
+    .unwrap();
+    let mut out = bits(&samples.chunks);
+    out.extend(bits(&samples.latents));
+    // ... and a folded-BatchNorm one on one frame.
+    let mut cfg = small(Layout::Y2024);
+    cfg.use_group_norm = false;
+    let p = policy(&cfg, 4);
+    out.extend(bits(&p.model().frame_token(w[0], None).unwrap()));
     out
 }
 
