@@ -1,9 +1,9 @@
 //! Progress bars for long work: drawn on a terminal, a plain line every 30 s when stderr is redirected
 //! (a log file, `nohup`), hidden when `CI` is set.
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle, TermLike};
 use std::io::IsTerminal;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// How often a redirected bar writes its line.
@@ -13,7 +13,36 @@ fn in_ci() -> bool {
     std::env::var_os("CI").is_some()
 }
 
-/// A progress bar of `len` steps with a message, ETA and rate.
+/// The remaining time at the mean rate since the bar first moved (units already done when it started,
+/// e.g. cached ones on resume, do not count). A stage's units come in uneven bursts (lockstep batches
+/// finish together, the first ones wait for every thread to warm up), so indicatif's estimate from the
+/// recent steps swings by ×10; the mean over the stage settles within a few units.
+fn mean_rate_eta() -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
+    let start: Arc<Mutex<Option<(Instant, u64)>>> = Arc::default();
+    move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
+        let mut s = start.lock().unwrap_or_else(|e| e.into_inner());
+        let (t0, p0) = *s.get_or_insert((Instant::now(), state.pos()));
+        let (done, left) = (
+            state.pos().saturating_sub(p0),
+            state.len().unwrap_or(0).saturating_sub(state.pos()),
+        );
+        let secs = t0.elapsed().as_secs_f64();
+        if left == 0 {
+            let _ = write!(w, "0s");
+        } else if done == 0 || secs < 1.0 {
+            let _ = write!(w, "?");
+        } else {
+            let eta = secs / done as f64 * left as f64;
+            let _ = match eta as u64 {
+                e if e >= 3600 => write!(w, "{}h{:02}m", e / 3600, e % 3600 / 60),
+                e if e >= 60 => write!(w, "{}m", e.div_ceil(60)),
+                e => write!(w, "{e}s"),
+            };
+        }
+    }
+}
+
+/// A progress bar of `len` steps with a message, ETA (at the stage's mean rate) and rate.
 pub fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = if in_ci() {
         ProgressBar::hidden()
@@ -27,9 +56,10 @@ pub fn bar(len: u64, what: &str) -> ProgressBar {
     };
     pb.set_style(
         ProgressStyle::with_template(
-            "{prefix:>12} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+            "{prefix:>12} [{bar:30}] {pos}/{len} {per_sec} ETA {mean_eta} {msg}",
         )
         .expect("static template")
+        .with_key("mean_eta", mean_rate_eta())
         .progress_chars("=> "),
     );
     pb.set_prefix(what.to_string());

@@ -156,6 +156,9 @@ pub enum OffsetCodes {
     Sampled,
     /// At the ground-truth codes of the target chunk (teacher forcing).
     GroundTruth,
+    /// Per row, at the ground-truth codes with probability [`LossParams::gt_fraction`], else at
+    /// sampled ones: the offsets learn partly where each code decodes, partly to correct a wrong draw.
+    Mixed,
 }
 
 /// Phase-2 loss: `w_p focal(primary) + w_s focal(secondary) + w_o L1(offsets)`.
@@ -174,6 +177,20 @@ pub struct LossParams {
     pub offset_codes: OffsetCodes,
     /// Softmax temperature when sampling those codes during training.
     pub sample_temperature: f64,
+    /// Share of rows whose offsets are read at the ground-truth codes when `offset_codes = "mixed"`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gt_fraction: f64,
+    /// Label smoothing ε of the code head: each layer's focal loss becomes `(1 − ε) FL + ε H(u, p)`,
+    /// `H(u, p)` the cross-entropy against the uniform distribution over the codes, which keeps some
+    /// mass on every code (an entropy floor). 0: the reference loss.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub label_smoothing: f64,
+}
+
+/// Serde: the optional loss terms are left out of a file (and of the cache keys) while zero, so
+/// configurations without them keep their keys.
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Learning-rate schedule of phase 2.
@@ -281,6 +298,8 @@ impl Params {
                 focal_gamma: 2.0,
                 offset_codes: OffsetCodes::Sampled,
                 sample_temperature: 1.0,
+                gt_fraction: 0.0,
+                label_smoothing: 0.0,
             },
             phase2: Phase2Params {
                 steps: 215_000,

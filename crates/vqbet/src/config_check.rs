@@ -1,6 +1,6 @@
 //! Validation of [`Params`]: one error per field, naming it (linfa's `Params -> check() -> ValidParams`).
 
-use crate::config::{Params, ScheduleKind, ValidConfig};
+use crate::config::{OffsetCodes, Params, ScheduleKind, ValidConfig};
 use crate::error::{Error, Result};
 use crate::layers::attention::MAX_TOKENS;
 
@@ -200,6 +200,24 @@ fn check_fields(p: &Params) -> Result<()> {
         1e3,
         true,
         false,
+    )?;
+    finite_in("loss.gt_fraction", l.gt_fraction, 0.0, 1.0, false, false)?;
+    if (l.offset_codes == OffsetCodes::Mixed) != (l.gt_fraction > 0.0 && l.gt_fraction < 1.0) {
+        return Err(Error::config(
+            "loss.gt_fraction",
+            format!(
+                "{} with offset_codes = {:?}: a share in (0, 1) goes with \"mixed\" and only with it",
+                l.gt_fraction, l.offset_codes
+            ),
+        ));
+    }
+    finite_in(
+        "loss.label_smoothing",
+        l.label_smoothing,
+        0.0,
+        1.0,
+        false,
+        true,
     )?;
 
     let p2 = &p.phase2;

@@ -5,11 +5,12 @@
 //! w_o mean_k |decode(c) + sum_g offset[g, c_g] - chunk|`, averaged over rows (focal) and over
 //! rows x chunk elements (L1), exactly as `FocalLoss(gamma).mean()` and `nn.L1Loss()` of the reference.
 //! The codes `c` at which offsets are read are either sampled from `softmax(logits / T)` (official)
-//! or the ground-truth codes ([`OffsetCodes`]); the decoded part is a constant (the VQ-VAE is frozen),
+//! or the ground-truth codes, or per row one of the two ([`OffsetCodes`]); the decoded part is a constant (the VQ-VAE is frozen),
 //! so the L1 term trains the offset head and, through it, the GPT.
 //!
 //! Focal loss (Lin et al.): `FL = -(1 - p_t)^gamma log p_t`; with `A = -(1-p_t)^gamma + gamma (1-p_t)^(gamma-1) p_t log p_t`,
-//! `dFL/dz_j = A (delta_tj - p_j)`.
+//! `dFL/dz_j = A (delta_tj - p_j)`. Optional label smoothing ε mixes in the cross-entropy against the
+//! uniform code distribution ([`smoothed_focal`]); ε = 0 is the reference loss.
 
 use crate::config::{LossParams, OffsetCodes};
 use crate::float::Float;
@@ -115,6 +116,36 @@ pub fn focal<T: Float>(z: &[T], target: usize, gamma: f64, scale: T, dz: &mut [T
     loss.to_f64()
 }
 
+/// [`focal`] with label smoothing ε: adds `scale · d/dz [(1 − ε) FL + ε H(u, p)]` to `dz`, `H(u, p) =
+/// −(1/C) Σ_j log p_j`, whose gradient is `p_j − 1/C`; returns the smoothed loss. ε = 0 is [`focal`]
+/// exactly (same operations, same bits).
+pub fn smoothed_focal<T: Float>(
+    z: &[T],
+    target: usize,
+    gamma: f64,
+    epsilon: f64,
+    scale: T,
+    dz: &mut [T],
+) -> f64 {
+    if epsilon == 0.0 {
+        return focal(z, target, gamma, scale, dz);
+    }
+    let eps = T::from_f64(epsilon);
+    let fl = focal(z, target, gamma, scale * (T::ONE - eps), dz);
+    let mx = z
+        .iter()
+        .fold(T::from_f64(f64::NEG_INFINITY), |m, &v| m.max(v));
+    let log_sum = z.iter().map(|&v| (v - mx).exp()).sum::<T>().ln();
+    let inv_c = T::ONE / T::from_usize(z.len());
+    let mut h = T::ZERO;
+    for (d, &v) in dz.iter_mut().zip(z) {
+        let lp = v - mx - log_sum;
+        h -= lp * inv_c;
+        *d += scale * eps * (lp.exp() - inv_c);
+    }
+    (1.0 - epsilon) * fl + epsilon * h.to_f64()
+}
+
 /// Index of a code tuple in the decoded-chunk table: `sum_g c_g codes^(G-1-g)`.
 #[inline]
 pub fn tuple_index(codes: &[u16], n_codes: usize) -> usize {
@@ -170,6 +201,12 @@ pub fn bet_loss<T: Float, R: rand::Rng + ?Sized>(
     let l1_scale = T::from_f64(w.offset_weight) / (n * T::from_usize(cd));
     let temp = T::from_f64(w.sample_temperature);
     for r in 0..b.rows {
+        // Mixed: one draw per row decides ground truth or sampled for all its layers.
+        let at_truth = match w.offset_codes {
+            OffsetCodes::GroundTruth => true,
+            OffsetCodes::Sampled => false,
+            OffsetCodes::Mixed => rng.random::<f64>() < w.gt_fraction,
+        };
         for g in 0..g_n {
             let off = (r * g_n + g) * c_n;
             let z = &b.logits[off..off + c_n];
@@ -179,10 +216,11 @@ pub fn bet_loss<T: Float, R: rand::Rng + ?Sized>(
             } else {
                 w.secondary_weight
             };
-            let fl = focal(
+            let fl = smoothed_focal(
                 z,
                 target,
                 w.focal_gamma,
+                w.label_smoothing,
                 T::from_f64(weight) / n,
                 &mut d_logits[off..off + c_n],
             );
@@ -191,12 +229,11 @@ pub fn bet_loss<T: Float, R: rand::Rng + ?Sized>(
             } else {
                 sums.focal_secondary += fl;
             }
-            used_codes[r * g_n + g] = match w.offset_codes {
-                OffsetCodes::GroundTruth => target as u16,
-                OffsetCodes::Sampled => {
-                    softmax(z, temp, &mut scratch[..c_n]);
-                    sample_index(&scratch[..c_n], rng.random::<f64>()) as u16
-                }
+            used_codes[r * g_n + g] = if at_truth {
+                target as u16
+            } else {
+                softmax(z, temp, &mut scratch[..c_n]);
+                sample_index(&scratch[..c_n], rng.random::<f64>()) as u16
             };
         }
         let codes = &used_codes[r * g_n..(r + 1) * g_n];
@@ -252,6 +289,40 @@ mod tests {
         let s: f64 = z.iter().map(|v| v.exp()).sum();
         let pt = z[0].exp() / s;
         assert!((fl + (1.0 - pt).powi(2) * pt.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn smoothed_focal_gradient_matches_finite_differences() {
+        let z = [0.7f64, -0.4, 1.9, 0.1, -1.3];
+        let (gamma, eps) = (2.0, 0.2);
+        let mut dz = [0.0; 5];
+        let loss = smoothed_focal(&z, 1, gamma, eps, 1.0, &mut dz);
+        let f = |z: &[f64]| smoothed_focal(z, 1, gamma, eps, 1.0, &mut [0.0; 5]);
+        assert!((loss - f(&z)).abs() < 1e-15);
+        for j in 0..5 {
+            let h = 1e-6;
+            let (mut a, mut b) = (z, z);
+            a[j] += h;
+            b[j] -= h;
+            let fd = (f(&a) - f(&b)) / (2.0 * h);
+            assert!((fd - dz[j]).abs() < 1e-7, "{j}: {fd} vs {}", dz[j]);
+        }
+        // The smoothing term alone is the cross-entropy against the uniform distribution.
+        let mut d0 = [0.0; 5];
+        let lse = z.iter().map(|v| v.exp()).sum::<f64>().ln();
+        let h_u = z.iter().map(|v| lse - v).sum::<f64>() / 5.0;
+        let fl = focal(&z, 1, gamma, 1.0, &mut d0);
+        assert!((loss - (0.8 * fl + 0.2 * h_u)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn smoothing_zero_is_the_reference_focal_bit_for_bit() {
+        let z = [0.3f32, -1.2, 2.0, 0.5];
+        let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
+        let la = focal(&z, 2, 2.0, 0.5, &mut a);
+        let lb = smoothed_focal(&z, 2, 2.0, 0.0, 0.5, &mut b);
+        assert_eq!(la.to_bits(), lb.to_bits());
+        assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
     }
 
     #[test]

@@ -49,6 +49,7 @@ pub fn stage_record(
                 mean_latent_diff: None,
                 noise_size: None,
                 multimodal_share: None,
+                diversity: None,
             })
             .collect(),
     }

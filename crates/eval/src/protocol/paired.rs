@@ -406,6 +406,7 @@ mod tests {
                         mean_latent_diff: None,
                         noise_size: None,
                         multimodal_share: None,
+                        diversity: None,
                     })
                     .collect(),
             }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 use crate::protocol::stats::{bootstrap_ci, mean_sample_std};
+use crate::rollouts::diversity::Diversity;
 use crate::rollouts::records::{EpisodeResult, UnitRecord};
 use crate::rollouts::spec::RunConfig;
 
@@ -33,6 +34,20 @@ pub struct ConfigSummary {
     pub mean_sigma: Option<f64>,
     /// Mean over episodes of the per-episode mean latent difference.
     pub mean_latent_diff: Option<f64>,
+    /// Means over episodes of the per-episode diversity figures ([`crate::rollouts::diversity`];
+    /// `None` when no episode recorded them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diversity: Option<Diversity>,
+}
+
+/// The means of the episodes' diversity figures over the episodes that have them.
+fn mean_diversity(all: &[&EpisodeResult]) -> Option<Diversity> {
+    let d: Vec<Diversity> = all.iter().filter_map(|e| e.diversity).collect();
+    (!d.is_empty()).then(|| Diversity {
+        end_spread_px: d.iter().map(|x| x.end_spread_px).sum::<f64>() / d.len() as f64,
+        apart_share: d.iter().map(|x| x.apart_share).sum::<f64>() / d.len() as f64,
+        grid_tvd: mean_of(d.iter().map(|x| x.grid_tvd)),
+    })
 }
 
 fn mean_of(xs: impl Iterator<Item = Option<f64>>) -> Option<f64> {
@@ -94,6 +109,7 @@ pub fn summarise<'a>(
                 mean_tvd: mean_of(all.iter().map(|e| e.mean_tvd)),
                 mean_sigma: mean_of(all.iter().map(|e| e.mean_sigma)),
                 mean_latent_diff: mean_of(all.iter().map(|e| e.mean_latent_diff)),
+                diversity: mean_diversity(&all),
             }
         })
         .collect()
@@ -118,6 +134,7 @@ mod tests {
             mean_latent_diff: None,
             noise_size: None,
             multimodal_share: None,
+            diversity: None,
         }
     }
 

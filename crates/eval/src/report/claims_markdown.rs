@@ -55,12 +55,16 @@ impl ProtocolReport {
 
     /// Table 1 as Markdown, with a caption stating the statistics.
     pub fn table1_markdown(&self) -> String {
+        let (lo, hi) = self.test_episodes_per_cell;
+        let count = if lo == hi {
+            format!("{lo}")
+        } else {
+            format!("{lo}–{hi}")
+        };
         format!(
-            "Success % on the held-out test start states ({}–{} episodes per cell). Ours: mean ± sample \
+            "Success % on the held-out test start states ({count} episodes per cell). Ours: mean ± sample \
              std over evaluation seeds (ddof = 1, as the paper) [95 % bootstrap interval over episodes]; \
              tuned rows show the configuration chosen on tuning episodes.\n\n{}",
-            self.test_episodes_per_cell.0,
-            self.test_episodes_per_cell.1,
             table1_markdown(&self.table1)
         )
     }

@@ -207,6 +207,7 @@ mod tests {
             mean_tvd: Some(0.5),
             mean_sigma: Some(0.45),
             mean_latent_diff: Some(1.0),
+            diversity: None,
         }
     }
 

@@ -12,6 +12,7 @@ use crate::protocol::paired::PairedParams;
 use crate::protocol::selection::Family;
 use crate::protocol::stages::Stage;
 use crate::protocol::summary::summarise;
+use crate::report::diversity_table::{diversity_lines, diversity_markdown};
 use crate::report::document::{ReportFiles, ReportInput, write_atomic};
 use crate::report::success_figure::success_vs_noise_figures;
 use crate::report::tables::{self, noise_size_markdown};
@@ -169,6 +170,7 @@ pub(super) fn write<P: ChunkPolicy>(
 
     let test_sums = summarise(&table1_records, cfg.report.bootstrap);
     let table2 = tables::table2(&test_sums, cfg.report.bins);
+    let diversity = diversity_lines(&test_sums, &table1_records, &params.paired.check()?)?;
     let noise_rows = noise_size_table(test.iter().flat_map(|r| {
         r.episodes.iter().filter_map(move |e| {
             e.noise_size
@@ -218,8 +220,9 @@ pub(super) fn write<P: ChunkPolicy>(
         preamble,
         table1_md,
         table2_md: format!(
-            "On the Table 1 test episodes.\n\n{}",
-            tables::table2_markdown(&table2)
+            "On the Table 1 test episodes.\n\n{}\n### The samples' diversity\n\n{}",
+            tables::table2_markdown(&table2),
+            diversity_markdown(&diversity)
         ),
         claims_md: pr.claims_markdown(),
         figures,
@@ -243,6 +246,7 @@ pub(super) fn write<P: ChunkPolicy>(
     let tables = serde_json::json!({
         "protocol": pr,
         "table2": table2,
+        "diversity": diversity,
         "noise_size": noise_rows,
     });
     write_atomic(

@@ -9,6 +9,7 @@
 //! [`serve`] answers decisions for a caller that owns the environment.
 
 pub mod bench;
+pub mod diversity;
 pub mod lockstep;
 pub mod multimodality;
 pub mod noise;

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::rollouts::diversity::Diversity;
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::spec::WorkUnit;
 use crate::rollouts::store::Keyed;
@@ -41,6 +42,10 @@ pub struct EpisodeResult {
     /// ([`crate::rollouts::multimodality`]), when the rollout tested them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub multimodal_share: Option<f64>,
+    /// How far the decisions' strong samples spread ([`crate::rollouts::diversity`]); `None` in
+    /// stores written before it was recorded, or without a decision.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diversity: Option<Diversity>,
 }
 
 /// The stored result of one unit of work.

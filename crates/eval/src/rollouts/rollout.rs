@@ -50,6 +50,7 @@ use crate::rollouts::multimodality::is_multimodal;
 use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::diversity::DiversityTracker;
 use crate::rollouts::records::{DecisionTrace, EpisodeResult, Recording};
 use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};
@@ -274,6 +275,7 @@ pub struct EpisodeRun {
     mm_points: Vec<[f32; 2]>,
     mm_tested: usize,
     mm_hits: usize,
+    diversity: DiversityTracker,
 }
 
 impl EpisodeRun {
@@ -328,6 +330,7 @@ impl EpisodeRun {
             mm_points: Vec::with_capacity(params.n_samples * usize::from(params.multimodality)),
             mm_tested: 0,
             mm_hits: 0,
+            diversity: DiversityTracker::new(),
         })
     }
 
@@ -372,6 +375,7 @@ impl EpisodeRun {
             self.mm_tested += 1;
             self.mm_hits += usize::from(is_multimodal(&self.mm_points));
         }
+        self.diversity.observe(strong, d.chosen, self.ah)?;
         let mut chosen = strong.chunk(d.chosen);
         if let Smoother::Ema(ema) = &mut self.smoother {
             chosen = ema.blend(chosen, prior, self.ah)?;
@@ -473,6 +477,7 @@ impl EpisodeRun {
             noise_size: NoiseSize::from_offsets(self.step_offsets.iter().copied()),
             multimodal_share: (self.mm_tested > 0)
                 .then(|| self.mm_hits as f64 / self.mm_tested as f64),
+            diversity: self.diversity.figures(),
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The built-in presets: `quick` (the default), `paper` and `smoke`. The same configurations are
+//! The built-in presets: `quick` (the default), `paper`, `paper-fast-expert` and `smoke`. The same configurations are
 //! files in the repository's `configs/` folder (a test keeps them equal), so a variant is a copied and
 //! edited file run with `--config`.
 
@@ -13,7 +13,7 @@ use crate::rollouts::rollout::RolloutParams;
 use crate::rollouts::spec::SelectorSpec;
 
 /// The presets' names, the default first.
-pub const PRESETS: [&str; 3] = ["quick", "paper", "smoke"];
+pub const PRESETS: [&str; 4] = ["quick", "paper", "paper-fast-expert", "smoke"];
 
 /// Training steps (phase 1, phase 2) of `quick`: the `cpu` recipe's full phase 1 (the codebook; ≈ 1 min,
 /// and fewer steps cost closed-loop success: 1000 steps gave 16 % vanilla) and a shorter phase 2 (its
@@ -29,6 +29,7 @@ impl ReproduceConfig {
         match name {
             "quick" => Ok(quick()),
             "paper" => Ok(paper()),
+            "paper-fast-expert" => Ok(paper_fast_expert()),
             "smoke" => Ok(smoke()),
             other => Err(EvalError::invalid(
                 "preset",
@@ -128,6 +129,15 @@ fn paper() -> ReproduceConfig {
     c.test.eta = ETA_AXIS.to_vec();
     c.report.bootstrap = 2000;
     c.report.paired_bootstrap = 10_000;
+    c
+}
+
+/// The paper's protocol on the fast expert's demonstrations (DART 4 px, the greedy expert): strong
+/// without noise and collapsing under it, its samples within a few pixels of each other
+/// (docs/regime.md). Its demonstrations and checkpoints are `paper`'s of before the regime study.
+fn paper_fast_expert() -> ReproduceConfig {
+    let mut c = paper();
+    c.preset = "paper-fast-expert".into();
     c
 }
 

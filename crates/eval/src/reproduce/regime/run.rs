@@ -7,17 +7,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use pusht_sim::EnvParams;
 
 use crate::error::{EvalError, Result};
+use crate::protocol::paired::{PairedParams, compare_configs};
 use crate::protocol::stages::Stage;
 use crate::reproduce::config::paths::{Paths, fingerprint};
 use crate::reproduce::demos::DemoFacts;
 use crate::reproduce::outcome::Outcome;
 use crate::reproduce::pipeline::{Observer, Options, reproduce};
-use crate::reproduce::regime::spec::{ValidEntry, ValidStudy};
-use crate::reproduce::regime::table::{StudyCell, StudyTable};
+use crate::reproduce::regime::spec::{StudyRow, ValidEntry, ValidStudy};
+use crate::reproduce::regime::table::{StudyCell, StudyPaired, StudyTable};
 use crate::rollouts::lockstep::Lockstep;
 use crate::rollouts::policy::{PolicyPair, VqBetPolicy};
 use crate::rollouts::records::UnitRecord;
-use crate::rollouts::spec::{Shard, WorkUnit, units_of};
+use crate::rollouts::spec::{RunConfig, SelectorSpec, Shard, WorkUnit, units_of};
 use crate::rollouts::store::Store;
 use crate::rollouts::sweep::{SweepOptions, run_units};
 
@@ -248,7 +249,21 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit], partial: bool) -> Re
         .first()
         .map_or(1000, |e| e.config.report.bootstrap);
     let mut cells = Vec::new();
+    let mut paired = Vec::new();
     let (mut configs, mut not_run) = (Vec::new(), Vec::new());
+    // BID (official) against vanilla (the first row), paired on the same start states.
+    let bid_row = study
+        .rows
+        .iter()
+        .find(|r| r.selector == SelectorSpec::BidReference);
+    let paired_params = PairedParams {
+        resamples: study
+            .entries
+            .first()
+            .map_or(5000, |e| e.config.report.paired_bootstrap),
+        ..PairedParams::default()
+    }
+    .check()?;
     for entry in &study.entries {
         let path = store_path(entry, root);
         let store: Store<UnitRecord> = if path.exists() || !partial {
@@ -297,6 +312,31 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit], partial: bool) -> Re
                 }
             }
         }
+        if let (Some(bid), Some(vanilla)) = (bid_row, study.rows.first()) {
+            for &ah in &s.ah {
+                for &noise in &s.noise {
+                    let at = |r: &StudyRow| RunConfig {
+                        ah,
+                        noise,
+                        selector: r.selector,
+                        temperature: r.temperature,
+                    };
+                    let c = compare_configs(
+                        records.iter().copied(),
+                        &at(bid),
+                        &at(vanilla),
+                        &paired_params,
+                    )?;
+                    paired.push(StudyPaired {
+                        config: entry.name.clone(),
+                        ah,
+                        noise,
+                        diff_pp: c.diff_pp,
+                        ci_pp: c.ci_pp,
+                    });
+                }
+            }
+        }
         let mut facts = demo_facts(&entry.config.paths(root)).unwrap_or_default();
         let starts = study.file.study.diversity_starts;
         if starts > 0 {
@@ -313,6 +353,8 @@ fn table(study: &ValidStudy, root: &Path, all: &[WorkUnit], partial: bool) -> Re
         configs,
         not_run,
         cells,
+        bid_row: bid_row.map(|r| r.label.clone()),
+        paired,
     })
 }
 

@@ -29,7 +29,11 @@ pub struct StudySpec {
     pub ah: Vec<usize>,
     /// Noise levels η.
     pub noise: Vec<f64>,
-    /// Evaluation seeds (the base preset's test seeds 0..seeds).
+    /// Which start states the grid runs on: the base's test states (the default) or its tuning
+    /// states, where a regime is chosen without looking at the states Table 1 reports.
+    #[serde(default, skip_serializing_if = "StudyStage::is_test")]
+    pub stage: StudyStage,
+    /// Evaluation seeds (the chosen stage's seeds 0..seeds).
     pub seeds: u64,
     /// Start states per seed.
     pub episodes: u64,
@@ -45,6 +49,23 @@ pub struct StudySpec {
 
 fn default_diversity_starts() -> u32 {
     20
+}
+
+/// The start states a study's grid runs on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StudyStage {
+    /// The base's `[protocol.test]` states (reset seeds `test.base + stride · k + i`).
+    #[default]
+    Test,
+    /// The base's `[protocol.tuning]` states: for choosing a configuration.
+    Tuning,
+}
+
+impl StudyStage {
+    fn is_test(&self) -> bool {
+        *self == StudyStage::Test
+    }
 }
 
 /// One configuration: a name and partial `[demos]` / `[train]` tables merged key by key into the
@@ -176,18 +197,32 @@ impl StudyFile {
     fn edited(&self, base: &ReproduceConfig, entry: &RegimeEntry) -> Result<ReproduceConfig> {
         let mut value =
             toml::Table::try_from(base).map_err(|e| EvalError::invalid("base", e.to_string()))?;
+        let mut added = Vec::new();
         for (section, edits) in [("demos", &entry.demos), ("train", &entry.train)] {
             if let Some(toml::Value::Table(t)) = value.get_mut(section) {
-                merge(t, edits, section)?;
+                merge(t, edits, section, &mut added)?;
             }
         }
         let mut c: ReproduceConfig =
             toml::Value::Table(value)
                 .try_into()
                 .map_err(|e: toml::de::Error| {
-                    EvalError::invalid("demos/train", e.message().to_string())
+                    let m = e.message();
+                    // A key the base lacks is either an optional setting left out of the base's file
+                    // while at its default, or a typo: name the typo's full path.
+                    match added.iter().find(|p: &&String| {
+                        let key = p.rsplit('.').next().unwrap_or(p);
+                        m.contains(&format!("unknown field `{key}`"))
+                    }) {
+                        Some(p) => EvalError::invalid(p.clone(), "no such setting in the base preset"),
+                        None => EvalError::invalid("demos/train", m.to_string()),
+                    }
                 })?;
         c.preset = format!("regime-{}", entry.name);
+        if self.study.stage == StudyStage::Tuning {
+            // The grid reads the test section's states; point it at the tuning ones.
+            c.protocol.test.base = c.protocol.tuning.base;
+        }
         c.protocol.test.seeds = self.study.seeds;
         c.protocol.test.episodes = self.study.episodes;
         c.eval.rollout.multimodality = self.study.multimodality;
@@ -195,21 +230,25 @@ impl StudyFile {
     }
 }
 
-/// Merges `edits` into `into` key by key (tables recursively); a key the base lacks is an error that
-/// names it.
-fn merge(into: &mut toml::Table, edits: &toml::Table, at: &str) -> Result<()> {
+/// Merges `edits` into `into` key by key (tables recursively). A key the base lacks is added and its
+/// path pushed to `added`: optional settings (left out of a file at their default) are such keys, and
+/// the typed parse that follows rejects the others by name.
+fn merge(
+    into: &mut toml::Table,
+    edits: &toml::Table,
+    at: &str,
+    added: &mut Vec<String>,
+) -> Result<()> {
     for (k, v) in edits {
         let path = format!("{at}.{k}");
         match (into.get_mut(k), v) {
             (Some(toml::Value::Table(a)), toml::Value::Table(b)) if !is_tagged(b) => {
-                merge(a, b, &path)?
+                merge(a, b, &path, added)?
             }
             (Some(slot), v) => *slot = v.clone(),
-            (None, _) => {
-                return Err(EvalError::invalid(
-                    path,
-                    "no such setting in the base preset",
-                ));
+            (None, v) => {
+                into.insert(k.clone(), v.clone());
+                added.push(path);
             }
         }
     }

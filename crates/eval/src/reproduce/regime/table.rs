@@ -1,34 +1,100 @@
 //! The study's table: per configuration, row, AH and η the success rate with its 95 % interval, the
-//! executed-noise size, the mean TVD (beside the paper's Table 2) and the multimodality share; per
-//! configuration the demonstrations' facts and which paper-regime targets it meets.
+//! executed-noise size, the mean TVD (beside the paper's Table 2), the multimodality share and the
+//! diversity figures ([`crate::rollouts::diversity`]); per AH and η the paired difference BID (official)
+//! − vanilla with its 95 % interval; per configuration the demonstrations' facts, which paper-regime
+//! targets it meets, and the configuration the written-down rule ([`StudyTable::choose`]) picks.
 
 use serde::{Deserialize, Serialize};
 
 use crate::protocol::paper::TABLE2;
 use crate::protocol::stats::bootstrap_ci;
 use crate::reproduce::demos::DemoFacts;
+use crate::rollouts::diversity::Diversity;
 use crate::rollouts::records::UnitRecord;
 
-/// The paper-regime targets: vanilla (the first row) at AH = 1 η = 0 and η = 1.5, at AH = 3 η = 0, in
-/// %; the TVD row's mean TVD at AH = 1 η = 0.
+/// The paper-regime targets (docs/regime.md, "The rule"): the samples spread, vanilla (the first row)
+/// stays good, and BID (official) beats vanilla.
 pub const TARGETS: RegimeTargets = RegimeTargets {
+    spread_px: 10.0,
+    grid_tvd: 0.45,
     ah1_clean: 50.0,
     ah1_heavy: 35.0,
-    ah3_clean: 50.0,
-    tvd_ah1_clean: 0.4,
+    ah3_clean: 45.0,
+    bid_margin_pp: 3.0,
 };
 
-/// Thresholds of the paper's regime (the official VQ-BeT's curves and the paper's Table 2).
+/// Thresholds of the paper's regime (the official VQ-BeT's curves, the paper's Table 2, and BID's
+/// margin over vanilla on the official policy).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RegimeTargets {
+    /// Vanilla's end spread at AH = 1, η = 0 (px), at least — or:
+    pub spread_px: f64,
+    /// vanilla's fixed-grid TVD at AH = 1, η = 0, at least.
+    pub grid_tvd: f64,
     /// Vanilla success at AH = 1, η = 0 (%), at least.
     pub ah1_clean: f64,
     /// Vanilla success at AH = 1, η = 1.5 (%), at least.
     pub ah1_heavy: f64,
     /// Vanilla success at AH = 3, η = 0 (%), at least.
     pub ah3_clean: f64,
-    /// TV-BID's mean TVD at AH = 1, η = 0, at least.
-    pub tvd_ah1_clean: f64,
+    /// BID (official) − vanilla at AH = 1, averaged over the study's η (points), at least.
+    pub bid_margin_pp: f64,
+}
+
+/// Names of the five targets, in [`StudyTable::targets`] order.
+pub const TARGET_NAMES: [&str; 5] = [
+    "spread",
+    "AH 1 η 0",
+    "AH 1 η 1.5",
+    "AH 3 η 0",
+    "BID − vanilla",
+];
+
+/// A configuration against the targets: its value and the threshold of each (`None`: the grid lacks
+/// the cell).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetCheck {
+    /// Per target (see [`TARGET_NAMES`]): (value, threshold, met). The spread target's value is its
+    /// larger relative attainment of the two (end spread / 10 px, grid TVD / 0.45), threshold 1.
+    pub checks: [Option<(f64, f64, bool)>; 5],
+}
+
+impl TargetCheck {
+    /// Targets met.
+    pub fn met(&self) -> usize {
+        self.checks.iter().flatten().filter(|c| c.2).count()
+    }
+
+    /// Sum over the targets of the relative shortfall `max(0, (threshold − value) / scale)`, scale the
+    /// threshold (10 points for the BID margin); a missing cell counts 1.
+    pub fn shortfall(&self) -> f64 {
+        self.checks
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match c {
+                None => 1.0,
+                Some((v, t, _)) => {
+                    let scale = if i == 4 { 10.0 } else { *t };
+                    ((t - v) / scale).max(0.0)
+                }
+            })
+            .sum()
+    }
+}
+
+/// The paired difference BID (official) − vanilla in one configuration at (AH, η).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyPaired {
+    /// Configuration name.
+    pub config: String,
+    /// Action horizon.
+    pub ah: usize,
+    /// Noise level η.
+    pub noise: f64,
+    /// Success difference, points.
+    pub diff_pp: f64,
+    /// 95 % paired bootstrap interval, points.
+    pub ci_pp: (f64, f64),
 }
 
 /// One cell: a configuration's row at (AH, η).
@@ -56,6 +122,9 @@ pub struct StudyCell {
     pub noise_px: Option<f64>,
     /// Mean over episodes of the share of multimodal decisions.
     pub multimodal: Option<f64>,
+    /// Means over episodes of the diversity figures.
+    #[serde(default)]
+    pub diversity: Option<Diversity>,
 }
 
 /// The whole study.
@@ -74,6 +143,12 @@ pub struct StudyTable {
     pub not_run: Vec<String>,
     /// Every cell, configuration-major.
     pub cells: Vec<StudyCell>,
+    /// The label of the BID (official) row the paired differences use (`None`: the study has none).
+    #[serde(default)]
+    pub bid_row: Option<String>,
+    /// BID (official) − vanilla per configuration, AH and η.
+    #[serde(default)]
+    pub paired: Vec<StudyPaired>,
 }
 
 impl StudyCell {
@@ -88,6 +163,7 @@ impl StudyCell {
     ) -> Self {
         let mut by_seed: Vec<(u64, Vec<bool>)> = Vec::new();
         let (mut tvd, mut px, mut mm) = (Vec::new(), Vec::new(), Vec::new());
+        let mut div = Vec::new();
         for r in records {
             let slot = match by_seed.iter().position(|(s, _)| *s == r.unit.seed) {
                 Some(i) => i,
@@ -101,6 +177,7 @@ impl StudyCell {
                 tvd.extend(e.mean_tvd);
                 px.extend(e.noise_size.map(|n| n.mean_px));
                 mm.extend(e.multimodal_share);
+                div.extend(e.diversity);
             }
         }
         let groups: Vec<Vec<bool>> = by_seed.into_iter().map(|(_, g)| g).collect();
@@ -120,6 +197,16 @@ impl StudyCell {
             mean_tvd: mean(&tvd),
             noise_px: mean(&px),
             multimodal: mean(&mm),
+            diversity: (!div.is_empty()).then(|| {
+                let tvds: Vec<f64> = div.iter().filter_map(|d| d.grid_tvd).collect();
+                Diversity {
+                    end_spread_px: mean(&div.iter().map(|d| d.end_spread_px).collect::<Vec<_>>())
+                        .unwrap_or(0.0),
+                    apart_share: mean(&div.iter().map(|d| d.apart_share).collect::<Vec<_>>())
+                        .unwrap_or(0.0),
+                    grid_tvd: mean(&tvds),
+                }
+            }),
         }
     }
 }
@@ -132,21 +219,77 @@ impl StudyTable {
             .find(|c| c.config == config && c.row == row && c.ah == ah && c.noise == noise)
     }
 
-    /// Which targets `config` meets (`None` where the grid lacks the cell): vanilla AH 1 η 0, AH 1
-    /// η 1.5, AH 3 η 0, the last row's TVD at AH 1 η 0.
-    pub fn targets_met(&self, config: &str) -> [Option<bool>; 4] {
+    /// The paired difference of `config` at (AH, η).
+    pub fn paired(&self, config: &str, ah: usize, noise: f64) -> Option<&StudyPaired> {
+        self.paired
+            .iter()
+            .find(|p| p.config == config && p.ah == ah && p.noise == noise)
+    }
+
+    /// BID (official) − vanilla at AH = 1, averaged over the study's η (`None` if a cell is missing).
+    pub fn bid_margin(&self, config: &str) -> Option<f64> {
+        let d: Option<Vec<f64>> = self
+            .noise
+            .iter()
+            .map(|&n| self.paired(config, 1, n).map(|p| p.diff_pp))
+            .collect();
+        d.filter(|d| !d.is_empty())
+            .map(|d| d.iter().sum::<f64>() / d.len() as f64)
+    }
+
+    /// `config` against the five targets ([`TARGETS`]): vanilla's spread (end spread or grid TVD) at
+    /// AH 1 η 0, vanilla at AH 1 η 0 and η 1.5 and at AH 3 η 0, BID (official) − vanilla at AH 1.
+    pub fn targets(&self, config: &str) -> TargetCheck {
         let t = TARGETS;
         let vanilla = self.rows.first().map(String::as_str).unwrap_or("");
-        let tvd_row = self.rows.last().map(String::as_str).unwrap_or("");
-        let s = |ah, eta| self.cell(config, vanilla, ah, eta).map(|c| c.success);
-        [
-            s(1, 0.0).map(|x| x >= t.ah1_clean),
-            s(1, 1.5).map(|x| x >= t.ah1_heavy),
-            s(3, 0.0).map(|x| x >= t.ah3_clean),
-            self.cell(config, tvd_row, 1, 0.0)
-                .and_then(|c| c.mean_tvd)
-                .map(|x| x >= t.tvd_ah1_clean),
-        ]
+        let s = |ah, eta, thr: f64| {
+            self.cell(config, vanilla, ah, eta)
+                .map(|c| (c.success, thr, c.success >= thr))
+        };
+        let spread = self
+            .cell(config, vanilla, 1, 0.0)
+            .and_then(|c| c.diversity)
+            .map(|d| {
+                let a = d.end_spread_px / t.spread_px;
+                let b = d.grid_tvd.map_or(0.0, |x| x / t.grid_tvd);
+                let v = a.max(b);
+                (v, 1.0, v >= 1.0)
+            });
+        let margin = self
+            .bid_margin(config)
+            .map(|m| (m, t.bid_margin_pp, m >= t.bid_margin_pp));
+        TargetCheck {
+            checks: [
+                spread,
+                s(1, 0.0, t.ah1_clean),
+                s(1, 1.5, t.ah1_heavy),
+                s(3, 0.0, t.ah3_clean),
+                margin,
+            ],
+        }
+    }
+
+    /// The rule that chooses the regime (docs/regime.md, "The rule"), written before the screen ran:
+    /// the configuration meeting the most targets; among equals, the smallest summed relative
+    /// shortfall ([`TargetCheck::shortfall`]); then the larger BID margin; then the first in the file.
+    pub fn choose(&self) -> Option<&str> {
+        let mut best: Option<(&str, usize, f64, f64)> = None;
+        for (name, _) in &self.configs {
+            let c = self.targets(name);
+            let key = (c.met(), c.shortfall(), self.bid_margin(name).unwrap_or(f64::MIN));
+            let better = match best {
+                None => true,
+                Some((_, m, sh, bm)) => {
+                    key.0 > m
+                        || (key.0 == m && key.1 < sh)
+                        || (key.0 == m && key.1 == sh && key.2 > bm)
+                }
+            };
+            if better {
+                best = Some((name, key.0, key.1, key.2));
+            }
+        }
+        best.map(|b| b.0)
     }
 
     /// The table as Markdown: success with intervals, mean TVD beside the paper's Table 2, and per
@@ -213,28 +356,81 @@ impl StudyTable {
             out.push('\n');
         }
         let vanilla = self.rows.first().cloned().unwrap_or_default();
+        let opt = |x: Option<f64>, d: usize| x.map_or("–".to_string(), |v| format!("{v:.d$}"));
+        out.push_str(&format!(
+            "\n### Diversity of `{vanilla}`'s samples: end spread px / fixed-grid TVD (b = 12)\n\n"
+        ));
+        out.push_str(&header("configuration"));
+        for (name, _) in &self.configs {
+            out.push_str(&format!("| {name} |"));
+            for &(a, n) in &cols {
+                match self.cell(name, &vanilla, a, n).and_then(|c| c.diversity) {
+                    Some(d) => out.push_str(&format!(
+                        " {:.1} / {} |",
+                        d.end_spread_px,
+                        opt(d.grid_tvd, 2)
+                    )),
+                    None => out.push_str(" – |"),
+                }
+            }
+            out.push('\n');
+        }
+        if let Some(bid) = &self.bid_row {
+            out.push_str(&format!(
+                "\n### `{bid}`: share of decisions whose chosen chunk ends > 5 px from a random sample's, and `{bid}` − `{vanilla}` (points [95 % paired CI])\n\n"
+            ));
+            out.push_str(&header("configuration"));
+            for (name, _) in &self.configs {
+                out.push_str(&format!("| {name} |"));
+                for &(a, n) in &cols {
+                    let apart = self
+                        .cell(name, bid, a, n)
+                        .and_then(|c| c.diversity)
+                        .map(|d| d.apart_share);
+                    match self.paired(name, a, n) {
+                        Some(p) => out.push_str(&format!(
+                            " {} · {:+.1} [{:+.0}, {:+.0}] |",
+                            opt(apart, 2),
+                            p.diff_pp,
+                            p.ci_pp.0,
+                            p.ci_pp.1
+                        )),
+                        None => out.push_str(&format!(" {} |", opt(apart, 2))),
+                    }
+                }
+                out.push('\n');
+            }
+        }
         let heavy = self.noise.iter().copied().fold(0.0f64, f64::max);
+        let t = TARGETS;
         out.push_str(&format!(
             "\n### Configurations\n\nNoise size: mean |offset| of the executed actions of `{vanilla}` at AH 1, η {heavy}. \
              Multimodal: share of `{vanilla}`'s decisions at AH 1, η 0 whose samples split in two modes. \
-             Targets: vanilla AH 1 η 0 ≥ {}, AH 1 η 1.5 ≥ {}, AH 3 η 0 ≥ {} %, TVD at AH 1 η 0 ≥ {}.\n\n\
-             | configuration | demos solved / run | mean length | step p50 / p90 px | diversity | noise size px | multimodal | targets met |\n\
-             |---|---|---|---|---|---|---|---|\n",
-            TARGETS.ah1_clean, TARGETS.ah1_heavy, TARGETS.ah3_clean, TARGETS.tvd_ah1_clean
+             Targets ({}): end spread ≥ {} px or grid TVD ≥ {} at AH 1 η 0 (shown: the better of the two as a share of its target); \
+             vanilla AH 1 η 0 ≥ {} %, AH 1 η 1.5 ≥ {} %, AH 3 η 0 ≥ {} %; BID − vanilla at AH 1, mean over η, ≥ {:+} points.\n\n\
+             | configuration | demos solved / run | mean length | step p50 / p90 px | diversity | noise size px | multimodal | spread | BID − vanilla (AH 1) | targets met |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
+            TARGET_NAMES.join(", "),
+            t.spread_px,
+            t.grid_tvd,
+            t.ah1_clean,
+            t.ah1_heavy,
+            t.ah3_clean,
+            t.bid_margin_pp
         ));
-        let opt = |x: Option<f64>, d: usize| x.map_or("–".to_string(), |v| format!("{v:.d$}"));
         for (name, d) in &self.configs {
-            let met = self.targets_met(name);
-            let marks: Vec<&str> = met
+            let c = self.targets(name);
+            let marks: Vec<&str> = c
+                .checks
                 .iter()
                 .map(|m| match m {
-                    Some(true) => "yes",
-                    Some(false) => "no",
+                    Some((_, _, true)) => "yes",
+                    Some((_, _, false)) => "no",
                     None => "–",
                 })
                 .collect();
             out.push_str(&format!(
-                "| {name} | {} / {} | {:.0} | {:.1} / {:.1} | {} | {} | {} | {} |\n",
+                "| {name} | {} / {} | {:.0} | {:.1} / {:.1} | {} | {} | {} | {} | {} | {} ({}/5) |\n",
                 d.solved,
                 d.run,
                 d.mean_length,
@@ -249,7 +445,18 @@ impl StudyTable {
                     self.cell(name, &vanilla, 1, 0.0).and_then(|c| c.multimodal),
                     3
                 ),
-                marks.join(" ")
+                opt(c.checks[0].map(|x| x.0), 2),
+                opt(self.bid_margin(name).map(|x| x), 1),
+                marks.join(" "),
+                c.met()
+            ));
+        }
+        if let Some(pick) = self.choose() {
+            let c = self.targets(pick);
+            out.push_str(&format!(
+                "\nThe rule picks **{pick}**: {} of 5 targets met, summed relative shortfall {:.2}.\n",
+                c.met(),
+                c.shortfall()
             ));
         }
         out
