@@ -1,6 +1,6 @@
 //! LeRobot's image VQ-BeT in rollouts: the pixel path (frames rendered from the simulator states)
-//! gives the same records whatever the lockstep batch and thread count, equals the one-episode
-//! path, and a keypoint window is refused.
+//! gives the same records whatever the lockstep batch, batch mates and thread count, and a keypoint
+//! window is refused.
 
 use std::sync::Arc;
 
@@ -9,12 +9,12 @@ use eval::rollouts::lockstep::{Job, Lockstep, run_jobs};
 use eval::rollouts::noise::NoiseParams;
 use eval::rollouts::policy::{ChunkPolicy, PolicyPair, PolicySamples};
 use eval::rollouts::records::EpisodeResult;
-use eval::rollouts::rollout::{RolloutParams, ValidRun, run_episode};
+use eval::rollouts::rollout::{RolloutParams, ValidRun};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
 use lerobot_vqbet::config::{Config, Layout};
 use lerobot_vqbet::random::{random_tensors, to_bytes};
 use lerobot_vqbet::weights::Tensors;
-use pusht_sim::{EnvParams, PushTEnv};
+use pusht_sim::EnvParams;
 use rand::SeedableRng;
 
 fn policy(seed: u64) -> LerobotPolicy {
@@ -80,7 +80,7 @@ fn lockstep(threads: usize, batch: usize, jobs: &[Job<'_>]) -> Vec<EpisodeResult
 }
 
 #[test]
-fn pixel_rollouts_do_not_depend_on_batch_or_threads_and_equal_the_one_episode_path() {
+fn pixel_rollouts_do_not_depend_on_batch_or_threads() {
     let runs = runs();
     let jobs: Vec<Job> = runs
         .iter()
@@ -97,16 +97,13 @@ fn pixel_rollouts_do_not_depend_on_batch_or_threads_and_equal_the_one_episode_pa
         reference.iter().any(|r| r.mean_tvd.is_some()),
         "TV-BID used the weak policy"
     );
+    assert!(reference.iter().all(|r| r.decisions > 0));
     assert_eq!(lockstep(2, 3, &jobs), reference);
-    let (mut s, mut w) = (policy(1), policy(2));
-    let mut env = PushTEnv::new(EnvParams::default()).unwrap();
-    for (job, want) in jobs.iter().zip(&reference) {
-        let weak = job.run.config().selector.needs_weak().then_some(&mut w);
-        let got =
-            run_episode(&mut env, &mut s, weak, job.run, job.seed, job.episode, None).unwrap();
-        assert_eq!(&got, want);
-    }
-    assert!(s.inner().frames_encoded() > 0);
+    let mut rev = jobs.clone();
+    rev.reverse();
+    let mut got = lockstep(1, 4, &rev);
+    got.reverse();
+    assert_eq!(got, reference);
 }
 
 #[test]

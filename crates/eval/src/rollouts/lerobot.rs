@@ -5,7 +5,9 @@
 //! states ([`ChunkPolicy::sample_states`]); the frames are rendered from them by
 //! `pusht_sim::render::Renderer` (pixel-identical to gym-pusht's), the agent position is the state's
 //! first two values. Frames already seen keep their image tokens in the policy's cache, so each frame
-//! goes through the ResNet once.
+//! goes through the ResNet once. Pixel policies run in the lockstep runner ([`crate::rollouts::lockstep`],
+//! what `cargo xtask eval` and the sweeps use); the one-episode path and the policy server take
+//! keypoint windows and refuse them.
 
 use std::path::Path;
 use std::sync::Arc;

@@ -14,6 +14,10 @@
 //! is bit-identical whatever else is in the batch (fixed per-row rounding, `vqbet::rowkernel`), so the
 //! records do not depend on the batch size, on which episodes share a batch, or on the thread count
 //! (all tested). Results are returned in job order.
+//!
+//! Pixel policies ([`ChunkPolicy::pixels`], LeRobot's image VQ-BeT) draw one episode at a time from the
+//! window of its last simulator states ([`ChunkPolicy::sample_states`]), which each slot keeps beside
+//! the keypoint window; keypoint policies never see it.
 
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
@@ -23,7 +27,9 @@ use bid::Selector;
 use pusht_sim::{EnvParams, PushTEnv};
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::policy::{ChunkPolicy, Draw, PolicyPair, PolicySamples, Window, draw_batch};
+use crate::rollouts::policy::{
+    ChunkPolicy, Draw, OBS_WINDOW, PolicyPair, PolicySamples, Window, draw_batch,
+};
 use crate::rollouts::records::EpisodeResult;
 use crate::rollouts::rollout::EpisodeRun;
 use crate::rollouts::rollout::ValidRun;
@@ -169,6 +175,8 @@ struct Slot {
     weak: PolicySamples,
     n_strong: usize,
     n_weak: usize,
+    /// The last simulator states, oldest first (left-padded with the first, as the keypoint window).
+    states: [[f64; 5]; OBS_WINDOW],
 }
 
 impl Slot {
@@ -190,6 +198,16 @@ impl Slot {
                 rng: rng_strong,
                 out: &mut self.strong,
             }
+        }
+    }
+
+    /// A pixel policy's strong (or weak) draws for this episode, from its last states.
+    fn sample_states<P: ChunkPolicy>(&mut self, policy: &mut P, t: f32, weak: bool) -> Result<()> {
+        let (rng_strong, rng_weak) = self.run.rngs();
+        if weak {
+            policy.sample_states(&self.states, self.n_weak, t, rng_weak, &mut self.weak)
+        } else {
+            policy.sample_states(&self.states, self.n_strong, t, rng_strong, &mut self.strong)
         }
     }
 }
@@ -231,6 +249,7 @@ fn worker<P: ChunkPolicy>(
                 None,
             )?;
             let rollout = job.run.rollout();
+            let states = [env.state(); OBS_WINDOW];
             slots.push(Slot {
                 job: j,
                 run,
@@ -240,6 +259,7 @@ fn worker<P: ChunkPolicy>(
                 weak: w,
                 n_strong: rollout.n_samples,
                 n_weak: rollout.n_weak,
+                states,
             });
         }
         if slots.is_empty() {
@@ -260,9 +280,15 @@ fn worker<P: ChunkPolicy>(
             };
             group.clear();
             group.extend((0..slots.len()).filter(|&i| deciding(&slots[i])));
-            draw_batch(strong, t, &mut slots, &group, &mut windows, |s| {
-                s.draw(false)
-            })?;
+            if strong.pixels() {
+                for &i in &group {
+                    slots[i].sample_states(strong, t, false)?;
+                }
+            } else {
+                draw_batch(strong, t, &mut slots, &group, &mut windows, |s| {
+                    s.draw(false)
+                })?;
+            }
             for &i in &group {
                 let s = &mut slots[i];
                 s.weak.n = 0;
@@ -272,7 +298,13 @@ fn worker<P: ChunkPolicy>(
                 let run = ctx.jobs[slots[i].job].run;
                 run.config().selector.needs_weak() && run.rollout().n_weak > 0
             });
-            draw_batch(weak, t, &mut slots, &group, &mut windows, |s| s.draw(true))?;
+            if weak.pixels() {
+                for &i in &group {
+                    slots[i].sample_states(weak, t, true)?;
+                }
+            } else {
+                draw_batch(weak, t, &mut slots, &group, &mut windows, |s| s.draw(true))?;
+            }
             for s in slots.iter_mut().filter(|s| deciding(s)) {
                 s.run
                     .decide(s.selector.as_mut(), &s.strong, &s.weak, None)?;
@@ -283,6 +315,8 @@ fn worker<P: ChunkPolicy>(
         while i < slots.len() {
             let s = &mut slots[i];
             s.run.step(&mut s.env, None)?;
+            s.states.copy_within(1.., 0);
+            s.states[OBS_WINDOW - 1] = s.env.state();
             if s.run.is_done() {
                 let s = slots.swap_remove(i);
                 let r = s.run.result();
