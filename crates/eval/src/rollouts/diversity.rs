@@ -153,11 +153,7 @@ mod tests {
         };
         for e in ends {
             for k in 0..ph {
-                let f = if ramp {
-                    (k + 1) as f32 / ph as f32
-                } else {
-                    1.0
-                };
+                let f = if ramp { (k + 1) as f32 / ph as f32 } else { 1.0 };
                 s.chunks.push([e[0] * f, e[1] * f]);
             }
         }
@@ -183,13 +179,7 @@ mod tests {
     #[test]
     fn two_far_modes_spread_and_part_from_the_chosen_one() {
         let ends: Vec<[f32; 2]> = (0..10)
-            .map(|i| {
-                if i < 5 {
-                    [100.0, 100.0]
-                } else {
-                    [400.0, 100.0]
-                }
-            })
+            .map(|i| if i < 5 { [100.0, 100.0] } else { [400.0, 100.0] })
             .collect();
         let s = samples(&ends, 5);
         let mut t = DiversityTracker::new();

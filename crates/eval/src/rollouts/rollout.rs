@@ -46,11 +46,11 @@ use serde::{Deserialize, Serialize};
 use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
-use crate::rollouts::diversity::DiversityTracker;
 use crate::rollouts::multimodality::is_multimodal;
 use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
+use crate::rollouts::diversity::DiversityTracker;
 use crate::rollouts::records::{DecisionTrace, EpisodeResult, Recording};
 use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};

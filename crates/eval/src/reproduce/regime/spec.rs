@@ -214,9 +214,7 @@ impl StudyFile {
                         let key = p.rsplit('.').next().unwrap_or(p);
                         m.contains(&format!("unknown field `{key}`"))
                     }) {
-                        Some(p) => {
-                            EvalError::invalid(p.clone(), "no such setting in the base preset")
-                        }
+                        Some(p) => EvalError::invalid(p.clone(), "no such setting in the base preset"),
                         None => EvalError::invalid("demos/train", m.to_string()),
                     }
                 })?;

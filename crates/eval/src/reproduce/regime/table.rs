@@ -276,11 +276,7 @@ impl StudyTable {
         let mut best: Option<(&str, usize, f64, f64)> = None;
         for (name, _) in &self.configs {
             let c = self.targets(name);
-            let key = (
-                c.met(),
-                c.shortfall(),
-                self.bid_margin(name).unwrap_or(f64::MIN),
-            );
+            let key = (c.met(), c.shortfall(), self.bid_margin(name).unwrap_or(f64::MIN));
             let better = match best {
                 None => true,
                 Some((_, m, sh, bm)) => {
