@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod bench_cmd;
 mod bid_cmd;
+mod compare_cmd;
 mod dataset_cmd;
 mod demos_cmd;
 mod eval_cmd;
@@ -60,6 +61,8 @@ enum Cmd {
     Merge(reproduce_cmd::MergeArgs),
     /// Regime study: train and evaluate demonstration / training configurations on one grid
     Regime(regime_cmd::RegimeArgs),
+    /// Two reproductions side by side: Table 1, Table 2 with the spread, verdicts, success vs η
+    Compare(compare_cmd::CompareArgs),
     /// Repository hygiene checks (same as the tidy test).
     Tidy,
 }
@@ -83,6 +86,7 @@ fn main() -> std::process::ExitCode {
         Cmd::ReproduceTable1(a) => reproduce_cmd::run(a),
         Cmd::Merge(a) => reproduce_cmd::merge(a),
         Cmd::Regime(a) => regime_cmd::run(a),
+        Cmd::Compare(a) => compare_cmd::run(a),
         Cmd::Tidy => tidy_cmd::run(),
     };
     match result {

@@ -16,11 +16,14 @@ use crate::reproduce_cmd::Bars;
     long_about = "Regime study: for each [[config]] of the study file (edits of a base preset's [demos] \
 and [train]), make the demonstrations and train the strong and weak VQ-BeT (cached at the same paths as \
 reproduce-table1), evaluate the file's rows (e.g. vanilla at T = 0.5 and 0.1, the official BID, TV-BID) \
-at every AH and noise level on the base's test start states into results/regime-<name>-<hash>/study.jsonl \
-(resumable: an interrupted run continues where it stopped), then write one table of every configuration \
-to results/regime/study-<hash>.md and .json: success with 95 % intervals, executed-noise size, mean TVD \
-beside the paper's Table 2, the share of multimodal decisions, demonstration facts and diversity, and the \
-paper-regime targets each meets. The shipped study: configs/regime.toml."
+at every AH and noise level on the base's test start states (or its tuning ones: [study] stage = \"tuning\", \
+for choosing a configuration) into results/regime-<name>-<hash>/study.jsonl (resumable: an interrupted run \
+continues where it stopped), then write one table of every configuration to results/regime/study-<hash>.md \
+and .json: success with 95 % intervals, executed-noise size, mean TVD beside the paper's Table 2, the \
+samples' diversity (end spread, fixed-grid TVD, how often BID's choice differs from a random sample), BID \
+(official) - vanilla with paired 95 % intervals, the share of multimodal decisions, demonstration facts, the \
+paper-regime targets each meets and the configuration the written-down rule picks (docs/regime.md). Shipped \
+studies: configs/regime.toml, configs/regime-screen.toml, configs/regime-diversity.toml."
 )]
 pub struct RegimeArgs {
     /// The study file.

@@ -38,6 +38,9 @@ label = "TV-BID"
 selector = "tv-bid"
 s = 1.0
 bins = 12
+[[study.rows]]
+label = "BID official"
+selector = "bid-reference"
 [[config]]
 name = "as-is"
 [[config]]
@@ -87,7 +90,7 @@ fn study_runs_resumes_and_shards_to_the_same_table() {
         panic!("no table")
     };
     // Every configuration × row × AH × η has its cell, with the episodes the grid names.
-    assert_eq!(table.cells.len(), 2 * 3 * 2 * 2);
+    assert_eq!(table.cells.len(), 2 * 4 * 2 * 2);
     assert!(table.cells.iter().all(|c| c.episodes == 4));
     // The intervals are in % and hold the rate.
     assert!(
@@ -119,6 +122,29 @@ fn study_runs_resumes_and_shards_to_the_same_table() {
             .all(|(_, f)| f.solved >= 2 && f.run >= f.solved)
     );
     assert!(table.to_markdown().contains("| noisy / TV-BID |"));
+    // Every cell has the diversity figures; the paired BID − vanilla difference is one per
+    // configuration, AH and η, and lies in its interval.
+    assert!(table.cells.iter().all(|c| c.diversity.is_some()));
+    assert_eq!(table.bid_row.as_deref(), Some("BID official"));
+    assert_eq!(table.paired.len(), 2 * 2 * 2);
+    for p in &table.paired {
+        let (bid, van) = (
+            table
+                .cell(&p.config, "BID official", p.ah, p.noise)
+                .unwrap(),
+            table
+                .cell(&p.config, "vanilla T=0.5", p.ah, p.noise)
+                .unwrap(),
+        );
+        assert!((p.diff_pp - (bid.success - van.success)).abs() < 1e-9);
+        assert!(p.ci_pp.0 <= p.diff_pp && p.diff_pp <= p.ci_pp.1);
+    }
+    let pick = table.choose().unwrap();
+    assert!(
+        table
+            .to_markdown()
+            .contains(&format!("The rule picks **{pick}**"))
+    );
     let want = table_json(&a, &s);
 
     // Interrupted after a few grid units (training cached from `a`), then resumed: the same store.

@@ -47,6 +47,7 @@ fn mean_diversity(all: &[&EpisodeResult]) -> Option<Diversity> {
         end_spread_px: d.iter().map(|x| x.end_spread_px).sum::<f64>() / d.len() as f64,
         apart_share: d.iter().map(|x| x.apart_share).sum::<f64>() / d.len() as f64,
         grid_tvd: mean_of(d.iter().map(|x| x.grid_tvd)),
+        weak_spread_px: mean_of(d.iter().map(|x| x.weak_spread_px)),
     })
 }
 

@@ -98,9 +98,11 @@ pub fn diversity_markdown(lines: &[DiversityLine]) -> String {
          |---|---|---|---|---|---|\n"
     );
     for l in lines {
-        let diff = l.bid_minus_vanilla.map_or("—".to_string(), |(d, (lo, hi))| {
-            format!("{d:+.1} [{lo:+.1}, {hi:+.1}]")
-        });
+        let diff = l
+            .bid_minus_vanilla
+            .map_or("—".to_string(), |(d, (lo, hi))| {
+                format!("{d:+.1} [{lo:+.1}, {hi:+.1}]")
+            });
         writeln!(
             out,
             "| {} | {} | {} | {} | {} | {} |",

@@ -14,10 +14,11 @@ use crate::protocol::stages::Stage;
 use crate::protocol::summary::summarise;
 use crate::report::diversity_table::{diversity_lines, diversity_markdown};
 use crate::report::document::{ReportFiles, ReportInput, write_atomic};
+use crate::report::regimes::{RegimeTables, comparison_figures, comparison_markdown};
 use crate::report::success_figure::success_vs_noise_figures;
 use crate::report::tables::{self, noise_size_markdown};
-use crate::reproduce::config::ValidReproduceConfig;
 use crate::reproduce::config::paths::Paths;
+use crate::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
 use crate::reproduce::outcome::StageRun;
 use crate::rollouts::noise_size::noise_size_table;
 use crate::rollouts::policy::{ChunkPolicy, PolicyPair};
@@ -114,6 +115,51 @@ fn gifs<P: ChunkPolicy>(
         ));
     }
     Ok(out)
+}
+
+/// The section that puts this run beside preset `other`'s under the same root (its `tables.json`
+/// from the folder its configuration names), and the comparison figures (added to `figures`); a note
+/// with the command to run when that preset has no results yet.
+fn both_regimes(
+    cfg: &ValidReproduceConfig,
+    other: &str,
+    own: &RegimeTables,
+    paths: &Paths,
+    fig_dir: &Path,
+    figures: &mut Vec<(String, crate::report::figures::Rendered)>,
+) -> Result<(String, String)> {
+    let title = format!("Both regimes: `{}` beside `{other}`", cfg.preset);
+    let root = paths
+        .results
+        .parent()
+        .and_then(Path::parent)
+        .unwrap_or(Path::new("."));
+    let theirs = ReproduceConfig::preset(other)?
+        .check()?
+        .paths(root)
+        .results
+        .join("tables.json");
+    if !theirs.exists() {
+        return Ok((
+            title,
+            format!(
+                "No results of `{other}` under this root yet (`{}`): run `cargo xtask reproduce-table1 --preset {other}` with the same `--root` and rebuild this report.",
+                theirs.display()
+            ),
+        ));
+    }
+    let them = RegimeTables::read(&theirs)?;
+    let (a, b) = ((cfg.preset.as_str(), own), (other, &them));
+    for r in comparison_figures(a, b, &fig_dir.join("regimes"))? {
+        figures.push((
+            format!(
+                "Success vs noise η per selector, `{}` and `{other}` (test episodes, 95 % bands)",
+                cfg.preset
+            ),
+            r,
+        ));
+    }
+    Ok((title, comparison_markdown(a, b)))
 }
 
 /// Builds and writes the report into the results folder; returns its content and files. `tuning` and
@@ -215,6 +261,26 @@ pub(super) fn write<P: ChunkPolicy>(
         pr.table1_markdown(),
         pr.selections_markdown()
     );
+    let own = RegimeTables {
+        protocol: pr.clone(),
+        table2: table2.clone(),
+        diversity: diversity.clone(),
+    };
+    let mut sections = vec![
+        (
+            "Grid sensitivity (tuning episodes)".into(),
+            pr.grid_sensitivity_markdown(),
+        ),
+        (
+            "Size of the executed noise (test episodes)".into(),
+            noise_md,
+        ),
+        ("Wall time by stage (this run)".into(), timing),
+    ];
+    if let Some(other) = &cfg.report.compare_with {
+        let (title, text) = both_regimes(cfg, other, &own, paths, &fig_dir, &mut figures)?;
+        sections.insert(0, (title, text));
+    }
     let input = ReportInput {
         title: format!("TV-BID reproduction — preset `{}`", cfg.preset),
         preamble,
@@ -228,17 +294,7 @@ pub(super) fn write<P: ChunkPolicy>(
         figures,
         gifs,
         summaries: summarise(test, cfg.report.bootstrap),
-        sections: vec![
-            (
-                "Grid sensitivity (tuning episodes)".into(),
-                pr.grid_sensitivity_markdown(),
-            ),
-            (
-                "Size of the executed noise (test episodes)".into(),
-                noise_md,
-            ),
-            ("Wall time by stage (this run)".into(), timing),
-        ],
+        sections,
         config_text: cfg.to_toml(),
         version: version.to_string(),
     };

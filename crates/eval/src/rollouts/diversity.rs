@@ -11,7 +11,9 @@
 //!   whatever the selector's own grid (the TV-BID row's `mean_tvd` uses its configured bins).
 //!
 //! The episode's figure is the mean over its decisions (the grid TVD over those with a previous set
-//! and an overlap: none at AH = PH).
+//! and an overlap: none at AH = PH). Selectors that draw the weak policy's samples (forward contrast)
+//! also get the weak samples' end spread: a weak checkpoint as diverse as the strong one leaves the
+//! contrast little to push away from.
 //!
 //! ```
 //! use eval::rollouts::diversity::DiversityTracker;
@@ -20,7 +22,7 @@
 //! s.chunks = vec![[0.0, 0.0], [100.0, 100.0], [0.0, 0.0], [110.0, 100.0],
 //!                 [0.0, 0.0], [100.0, 110.0], [0.0, 0.0], [90.0, 100.0]];
 //! let mut t = DiversityTracker::new();
-//! t.observe(&s, 0, 1).unwrap();
+//! t.observe(&s, None, 0, 1).unwrap();
 //! let d = t.figures().unwrap();
 //! assert!(d.end_spread_px > 5.0 && d.end_spread_px < 10.0);
 //! assert_eq!(d.apart_share, 0.75); // the chosen end (100, 100) is 10 px from each of the others
@@ -50,6 +52,9 @@ pub struct Diversity {
     /// Pairwise TVD̄ of consecutive sample sets on the fixed grid (`None`: no decision had a previous
     /// set with an overlap).
     pub grid_tvd: Option<f64>,
+    /// End spread (px) of the weak policy's samples, for selectors that draw them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weak_spread_px: Option<f64>,
 }
 
 /// Accumulates [`Diversity`] over an episode's decisions; owns its scratch (no allocation once warm).
@@ -63,6 +68,8 @@ pub struct DiversityTracker {
     apart_sum: f64,
     tvd_sum: f64,
     tvd_n: usize,
+    weak_sum: f64,
+    weak_n: usize,
 }
 
 impl Default for DiversityTracker {
@@ -84,31 +91,34 @@ impl DiversityTracker {
             apart_sum: 0.0,
             tvd_sum: 0.0,
             tvd_n: 0,
+            weak_sum: 0.0,
+            weak_n: 0,
         }
     }
 
-    /// Adds a decision: its strong samples, the index of the chunk executed, and AH (the gap to the
-    /// previous decision).
-    pub fn observe(&mut self, strong: &PolicySamples, chosen: usize, ah: usize) -> Result<()> {
+    /// Adds a decision: its strong samples, the weak ones if the selector drew them, the index of the
+    /// chunk executed, and AH (the gap to the previous decision).
+    pub fn observe(
+        &mut self,
+        strong: &PolicySamples,
+        weak: Option<&PolicySamples>,
+        chosen: usize,
+        ah: usize,
+    ) -> Result<()> {
         let (n, ph) = (strong.n, strong.chunk_len);
         if n == 0 || ph == 0 {
             return Ok(());
         }
-        let end = |i: usize| {
-            let p = strong.chunk(i)[ph - 1];
-            [f64::from(p[0]), f64::from(p[1])]
-        };
-        let mut mean = [0.0; 2];
-        for i in 0..n {
-            let p = end(i);
-            mean[0] += p[0];
-            mean[1] += p[1];
+        if let Some(w) = weak.filter(|w| w.n > 0 && w.chunk_len > 0) {
+            self.weak_sum += end_spread(w);
+            self.weak_n += 1;
         }
-        mean = [mean[0] / n as f64, mean[1] / n as f64];
-        let dist = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
-        let spread = (0..n).map(|i| dist(end(i), mean)).sum::<f64>() / n as f64;
-        let c = end(chosen);
-        let apart = (0..n).filter(|&i| dist(end(i), c) > APART_PX).count() as f64 / n as f64;
+        let spread = end_spread(strong);
+        let c = end_point(strong, chosen);
+        let apart = (0..n)
+            .filter(|&i| dist(end_point(strong, i), c) > APART_PX)
+            .count() as f64
+            / n as f64;
         self.spread_sum += spread;
         self.apart_sum += apart;
         self.decisions += 1;
@@ -135,8 +145,32 @@ impl DiversityTracker {
             end_spread_px: self.spread_sum / self.decisions as f64,
             apart_share: self.apart_sum / self.decisions as f64,
             grid_tvd: (self.tvd_n > 0).then(|| self.tvd_sum / self.tvd_n as f64),
+            weak_spread_px: (self.weak_n > 0).then(|| self.weak_sum / self.weak_n as f64),
         })
     }
+}
+
+/// Sample `i`'s last planned action.
+fn end_point(s: &PolicySamples, i: usize) -> [f64; 2] {
+    let p = s.chunk(i)[s.chunk_len - 1];
+    [f64::from(p[0]), f64::from(p[1])]
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Mean distance of the samples' last planned actions from their mean (`n > 0`, `chunk_len > 0`).
+fn end_spread(s: &PolicySamples) -> f64 {
+    let n = s.n;
+    let mut mean = [0.0; 2];
+    for i in 0..n {
+        let p = end_point(s, i);
+        mean[0] += p[0];
+        mean[1] += p[1];
+    }
+    mean = [mean[0] / n as f64, mean[1] / n as f64];
+    (0..n).map(|i| dist(end_point(s, i), mean)).sum::<f64>() / n as f64
 }
 
 #[cfg(test)]
@@ -153,7 +187,11 @@ mod tests {
         };
         for e in ends {
             for k in 0..ph {
-                let f = if ramp { (k + 1) as f32 / ph as f32 } else { 1.0 };
+                let f = if ramp {
+                    (k + 1) as f32 / ph as f32
+                } else {
+                    1.0
+                };
                 s.chunks.push([e[0] * f, e[1] * f]);
             }
         }
@@ -168,26 +206,34 @@ mod tests {
     fn identical_samples_have_no_spread_and_consecutive_identical_sets_no_tvd() {
         let s = samples_at(&[[200.0, 300.0]; 10], 5, false);
         let mut t = DiversityTracker::new();
-        t.observe(&s, 3, 1).unwrap();
-        t.observe(&s, 0, 1).unwrap();
+        t.observe(&s, None, 3, 1).unwrap();
+        t.observe(&s, None, 0, 1).unwrap();
         let d = t.figures().unwrap();
         assert_eq!(d.end_spread_px, 0.0);
         assert_eq!(d.apart_share, 0.0);
         assert_eq!(d.grid_tvd, Some(0.0));
+        assert_eq!(d.weak_spread_px, None);
     }
 
     #[test]
     fn two_far_modes_spread_and_part_from_the_chosen_one() {
         let ends: Vec<[f32; 2]> = (0..10)
-            .map(|i| if i < 5 { [100.0, 100.0] } else { [400.0, 100.0] })
+            .map(|i| {
+                if i < 5 {
+                    [100.0, 100.0]
+                } else {
+                    [400.0, 100.0]
+                }
+            })
             .collect();
         let s = samples(&ends, 5);
         let mut t = DiversityTracker::new();
-        t.observe(&s, 7, 1).unwrap();
+        t.observe(&s, Some(&s), 7, 1).unwrap();
         let d = t.figures().unwrap();
         assert!((d.end_spread_px - 150.0).abs() < 1e-9);
         assert_eq!(d.apart_share, 0.5);
         assert_eq!(d.grid_tvd, None);
+        assert_eq!(d.weak_spread_px, Some(d.end_spread_px));
     }
 
     #[test]
@@ -195,12 +241,12 @@ mod tests {
         let a = samples(&[[50.0, 50.0]; 6], 4);
         let b = samples(&[[480.0, 480.0]; 6], 4);
         let mut t = DiversityTracker::new();
-        t.observe(&a, 0, 1).unwrap();
-        t.observe(&b, 0, 1).unwrap();
+        t.observe(&a, None, 0, 1).unwrap();
+        t.observe(&b, None, 0, 1).unwrap();
         assert_eq!(t.figures().unwrap().grid_tvd, Some(1.0));
         let mut open = DiversityTracker::new();
-        open.observe(&a, 0, 4).unwrap();
-        open.observe(&b, 0, 4).unwrap();
+        open.observe(&a, None, 0, 4).unwrap();
+        open.observe(&b, None, 0, 4).unwrap();
         assert_eq!(open.figures().unwrap().grid_tvd, None);
     }
 }

@@ -19,6 +19,7 @@ pub mod records;
 pub mod rng;
 pub mod rollout;
 pub mod serve;
+mod smoother;
 pub mod spec;
 pub mod store;
 pub mod sweep;

@@ -39,20 +39,21 @@
 //! the N strong samples at this decision and at the previous one (VQ-BeT has one latent per chunk, the sum
 //! of its residual code vectors, so "overlapping segments" reduce to consecutive decisions).
 
-use bid::{Ema, Input, Losses, Selector, Smoothing, TemporalEnsemble};
+use bid::{Input, Losses, Selector};
 use pusht_sim::PushTEnv;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tvd::Chunks;
 
 use crate::error::{EvalError, Result};
+use crate::rollouts::diversity::DiversityTracker;
 use crate::rollouts::multimodality::is_multimodal;
 use crate::rollouts::noise::{ActionNoise, NoiseParams};
 use crate::rollouts::noise_size::NoiseSize;
 use crate::rollouts::policy::{ChunkPolicy, OBS_DIM, OBS_WINDOW, PolicySamples};
-use crate::rollouts::diversity::DiversityTracker;
 use crate::rollouts::records::{DecisionTrace, EpisodeResult, Recording};
 use crate::rollouts::rng::{EvalPurpose, stream};
+use crate::rollouts::smoother::Smoother;
 use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// How episodes are run.
@@ -200,39 +201,6 @@ impl ValidRun {
     }
 }
 
-/// The per-episode smoothing state of a selector's [`Smoothing`].
-#[derive(Clone, Debug)]
-enum Smoother {
-    None,
-    Ema(Ema),
-    /// The ensemble of the noised plans, and one of the noise offsets (for the noise size).
-    Ensemble {
-        actions: TemporalEnsemble,
-        offsets: TemporalEnsemble,
-        scratch: Vec<[f32; 2]>,
-    },
-}
-
-impl Smoother {
-    fn new(smoothing: Smoothing, ph: usize, ah: usize) -> Result<Self> {
-        Ok(match smoothing {
-            Smoothing::TemporalEnsemble(_) if ah != 1 => {
-                return Err(bid::Error::EnsembleAh(ah).into());
-            }
-            Smoothing::None => Smoother::None,
-            Smoothing::Ema(p) => Smoother::Ema(Ema::new(&p, ph)?),
-            Smoothing::TemporalEnsemble(p) => {
-                let e = TemporalEnsemble::new(&p, ph)?;
-                Smoother::Ensemble {
-                    actions: e.clone(),
-                    offsets: e,
-                    scratch: Vec::with_capacity(ph),
-                }
-            }
-        })
-    }
-}
-
 /// One episode as a state machine, so that a lockstep runner ([`crate::rollouts::lockstep`]) can interleave many:
 /// [`EpisodeRun::start`], then until [`EpisodeRun::is_done`]: when [`EpisodeRun::needs_decision`], the
 /// caller draws the strong (and weak) samples for [`EpisodeRun::window`] from
@@ -375,7 +343,8 @@ impl EpisodeRun {
             self.mm_tested += 1;
             self.mm_hits += usize::from(is_multimodal(&self.mm_points));
         }
-        self.diversity.observe(strong, d.chosen, self.ah)?;
+        self.diversity
+            .observe(strong, Some(weak), d.chosen, self.ah)?;
         let mut chosen = strong.chunk(d.chosen);
         if let Smoother::Ema(ema) = &mut self.smoother {
             chosen = ema.blend(chosen, prior, self.ah)?;

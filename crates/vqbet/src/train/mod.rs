@@ -56,6 +56,8 @@ pub enum CheckpointKind {
     Weak,
     /// Final policy.
     Strong,
+    /// The phase-2 checkpoint of lowest validation loss so far.
+    BestVal,
 }
 
 /// Progress reported to a [`TrainObserver`].

@@ -327,8 +327,34 @@ pub(super) fn run(
             .then(|| validate(cfg, model, prep, &codes, &table, &mut stepper.workers))
             .flatten()
         {
-            row.val_loss = Some(v.total(&cfg.loss, cd));
+            let val = v.total(&cfg.loss, cd);
+            row.val_loss = Some(val);
             row.val_l1_px = Some(v.l1_px(cd));
+            // The validation optimum so far, kept for stopping there instead of at the schedule's
+            // end (earlier rows come back from loss.csv on resume, exactly: `{}` round-trips f64).
+            let best = ctx
+                .rows
+                .iter()
+                .filter(|r| r.phase == 2)
+                .filter_map(|r| r.val_loss)
+                .fold(f64::INFINITY, f64::min);
+            if val < best {
+                let path = ctx.rd.best_val();
+                checkpoint::save(
+                    &path,
+                    model,
+                    None,
+                    &[
+                        ("role", "best-val".into()),
+                        ("phase2_step", done.to_string()),
+                        ("val_loss", val.to_string()),
+                    ],
+                )?;
+                ctx.observer.on_event(&TrainEvent::CheckpointSaved {
+                    path: &path,
+                    kind: CheckpointKind::BestVal,
+                });
+            }
         }
         let sps = rate.tick();
         ctx.observer.on_event(&TrainEvent::Step {

@@ -1,6 +1,7 @@
 //! Files of a run folder: `config.toml`, `loss.csv`, `loss.svg`, `checkpoints/phase{p}-step{n}.safetensors`
 //! (resumable, with optimiser state), `rvq.safetensors` (end of phase 1), `weak.safetensors`,
-//! `strong.safetensors`. Every file is written atomically.
+//! `best-val.safetensors` (the phase-2 checkpoint of lowest validation loss so far), `strong.safetensors`.
+//! Every file is written atomically.
 
 use super::runlog::{LogRow, to_csv, to_svg};
 use crate::error::{Error, Result};
@@ -42,6 +43,10 @@ impl RunDir {
     /// Early checkpoint used as the weak policy of forward contrast.
     pub fn weak(&self) -> PathBuf {
         self.root.join("weak.safetensors")
+    }
+    /// The phase-2 checkpoint of lowest validation loss (the validation optimum, for early stopping).
+    pub fn best_val(&self) -> PathBuf {
+        self.root.join("best-val.safetensors")
     }
     /// Model after phase 1 (trained VQ-VAE, initial GPT).
     pub fn rvq(&self) -> PathBuf {

@@ -115,6 +115,10 @@ pub struct ReportSpec {
     pub gifs: usize,
     /// Whether the numbers mean anything (false for `smoke`: said loudly in the report).
     pub meaningful: bool,
+    /// Another preset whose results, when they exist under the same root, the report shows side by
+    /// side with these (`paper`: `"paper-fast-expert"`, the other regime).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare_with: Option<String>,
 }
 
 /// The whole reproduction.

@@ -45,6 +45,11 @@ impl Paths {
     pub fn weak(&self) -> PathBuf {
         self.run_dir.join("weak.safetensors")
     }
+
+    /// The phase-2 checkpoint of lowest validation loss (written by runs trained since it was kept).
+    pub fn best_val(&self) -> PathBuf {
+        self.run_dir.join("best-val.safetensors")
+    }
 }
 
 /// FNV-1a 64 of a value's JSON form, as 12 hex digits: a cache key.

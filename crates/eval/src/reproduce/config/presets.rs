@@ -114,6 +114,7 @@ fn quick() -> ReproduceConfig {
             paired_bootstrap: 5000,
             gifs: 2,
             meaningful: true,
+            compare_with: None,
         },
     }
 }
@@ -182,6 +183,7 @@ fn smoke() -> ReproduceConfig {
         paired_bootstrap: 200,
         gifs: 1,
         meaningful: false,
+        compare_with: None,
     };
     c
 }

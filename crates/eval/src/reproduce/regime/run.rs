@@ -13,7 +13,7 @@ use crate::reproduce::config::paths::{Paths, fingerprint};
 use crate::reproduce::demos::DemoFacts;
 use crate::reproduce::outcome::Outcome;
 use crate::reproduce::pipeline::{Observer, Options, reproduce};
-use crate::reproduce::regime::spec::{StudyRow, ValidEntry, ValidStudy};
+use crate::reproduce::regime::spec::{StrongCheckpoint, StudyRow, ValidEntry, ValidStudy};
 use crate::reproduce::regime::table::{StudyCell, StudyPaired, StudyTable};
 use crate::rollouts::lockstep::Lockstep;
 use crate::rollouts::policy::{PolicyPair, VqBetPolicy};
@@ -89,12 +89,16 @@ pub enum StudyOutcome {
 /// unit, like the pipeline's stores).
 pub fn store_path(entry: &ValidEntry, root: &Path) -> PathBuf {
     let c = &entry.config;
-    let key = fingerprint(&(
+    let what = (
         &c.demos,
         &c.train,
         (c.protocol.stride, c.protocol.test.base),
         &c.eval,
-    ));
+    );
+    let key = match entry.strong {
+        StrongCheckpoint::Final => fingerprint(&what),
+        StrongCheckpoint::BestVal => fingerprint(&(what, "best-val")),
+    };
     root.join("results")
         .join(format!("regime-{}-{key}", entry.name))
         .join("study.jsonl")
@@ -212,7 +216,10 @@ fn grid(
     if pending == 0 {
         return Ok((all.len(), all.len()));
     }
-    let strong = VqBetPolicy::load(&paths.strong())?;
+    let strong = VqBetPolicy::load(&match entry.strong {
+        StrongCheckpoint::Final => paths.strong(),
+        StrongCheckpoint::BestVal => paths.best_val(),
+    })?;
     let weak = VqBetPolicy::load(&paths.weak())?;
     let runs = entry.config.runs_for(Stage::Test, all)?;
     let stop = AtomicBool::new(false);

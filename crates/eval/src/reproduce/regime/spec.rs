@@ -81,6 +81,27 @@ pub struct RegimeEntry {
     /// Edits of the base's `[train]`.
     #[serde(default)]
     pub train: toml::Table,
+    /// Which checkpoint of the training run is the strong policy: its end (`"final"`, the default) or
+    /// its validation optimum (`"best-val"`: early stopping, the same training run).
+    #[serde(default, skip_serializing_if = "StrongCheckpoint::is_final")]
+    pub strong: StrongCheckpoint,
+}
+
+/// The checkpoint a configuration evaluates as its strong policy.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StrongCheckpoint {
+    /// The end of the schedule (`strong.safetensors`).
+    #[default]
+    Final,
+    /// The phase-2 checkpoint of lowest validation loss (`best-val.safetensors`).
+    BestVal,
+}
+
+impl StrongCheckpoint {
+    fn is_final(&self) -> bool {
+        *self == StrongCheckpoint::Final
+    }
 }
 
 /// One row of the study: a selector at a temperature.
@@ -99,6 +120,8 @@ pub struct StudyRow {
 pub struct ValidEntry {
     /// The configuration's name.
     pub name: String,
+    /// The checkpoint evaluated as the strong policy.
+    pub strong: StrongCheckpoint,
     /// The base preset with the edits, the study's test size and (if asked) the multimodality test.
     pub config: ValidReproduceConfig,
 }
@@ -183,6 +206,7 @@ impl StudyFile {
                 .map_err(|err| err.within(&format!("config.{}", e.name)))?;
             entries.push(ValidEntry {
                 name: e.name.clone(),
+                strong: e.strong,
                 config,
             });
         }
@@ -214,14 +238,18 @@ impl StudyFile {
                         let key = p.rsplit('.').next().unwrap_or(p);
                         m.contains(&format!("unknown field `{key}`"))
                     }) {
-                        Some(p) => EvalError::invalid(p.clone(), "no such setting in the base preset"),
+                        Some(p) => {
+                            EvalError::invalid(p.clone(), "no such setting in the base preset")
+                        }
                         None => EvalError::invalid("demos/train", m.to_string()),
                     }
                 })?;
         c.preset = format!("regime-{}", entry.name);
         if self.study.stage == StudyStage::Tuning {
-            // The grid reads the test section's states; point it at the tuning ones.
-            c.protocol.test.base = c.protocol.tuning.base;
+            // The grid reads the test section's states: swap the two bases, so it runs on the tuning
+            // states and the sections stay disjoint.
+            let p = &mut c.protocol;
+            std::mem::swap(&mut p.test.base, &mut p.tuning.base);
         }
         c.protocol.test.seeds = self.study.seeds;
         c.protocol.test.episodes = self.study.episodes;
@@ -363,6 +391,39 @@ train = { data = { obs_jitter_px = 1.5 } }
         assert!(b.eval.rollout.multimodality == study.file.study.multimodality);
         assert_eq!(study.run_configs().len(), 3 * 2);
         assert_eq!(study.run_configs()[2].temperature, Some(0.1));
+    }
+
+    #[test]
+    fn a_tuning_study_runs_on_the_tuning_states_and_optional_loss_keys_merge() {
+        let base = ReproduceConfig::preset("smoke").unwrap();
+        let tuning = FILE
+            .replace("episodes = 2\n", "episodes = 2\nstage = \"tuning\"\n")
+            .replace(
+                "train = { data = { obs_jitter_px = 1.5 } }",
+                "train = { loss = { label_smoothing = 0.1 } }\nstrong = \"best-val\"",
+            );
+        let study = StudyFile::from_toml_str(&tuning).unwrap().check().unwrap();
+        let c = &study.entries[1].config;
+        // The grid reads the test section: it now holds the tuning states, and the sections stay
+        // disjoint.
+        assert_eq!(c.protocol.test.base, base.protocol.tuning.base);
+        assert_eq!(c.protocol.tuning.base, base.protocol.test.base);
+        // A loss key the base's file leaves out (zero) merges; a typo beside it is named.
+        assert_eq!(c.train.loss.label_smoothing, 0.1);
+        assert_eq!(study.entries[1].strong, StrongCheckpoint::BestVal);
+        assert_eq!(study.entries[0].strong, StrongCheckpoint::Final);
+        let typo = tuning.replace("label_smoothing", "label_smoothin");
+        let err = StudyFile::from_toml_str(&typo)
+            .and_then(|f| f.check())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("config.dart.train.loss.label_smoothin"),
+            "{err}"
+        );
+        // A test-stage study keeps the base's states, and its file does not spell the default.
+        let plain = StudyFile::from_toml_str(FILE).unwrap();
+        assert!(!toml::to_string(&plain).unwrap().contains("stage"));
     }
 
     #[test]

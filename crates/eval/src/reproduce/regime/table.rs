@@ -199,12 +199,14 @@ impl StudyCell {
             multimodal: mean(&mm),
             diversity: (!div.is_empty()).then(|| {
                 let tvds: Vec<f64> = div.iter().filter_map(|d| d.grid_tvd).collect();
+                let weak: Vec<f64> = div.iter().filter_map(|d| d.weak_spread_px).collect();
                 Diversity {
                     end_spread_px: mean(&div.iter().map(|d| d.end_spread_px).collect::<Vec<_>>())
                         .unwrap_or(0.0),
                     apart_share: mean(&div.iter().map(|d| d.apart_share).collect::<Vec<_>>())
                         .unwrap_or(0.0),
                     grid_tvd: mean(&tvds),
+                    weak_spread_px: mean(&weak),
                 }
             }),
         }
@@ -276,7 +278,11 @@ impl StudyTable {
         let mut best: Option<(&str, usize, f64, f64)> = None;
         for (name, _) in &self.configs {
             let c = self.targets(name);
-            let key = (c.met(), c.shortfall(), self.bid_margin(name).unwrap_or(f64::MIN));
+            let key = (
+                c.met(),
+                c.shortfall(),
+                self.bid_margin(name).unwrap_or(f64::MIN),
+            );
             let better = match best {
                 None => true,
                 Some((_, m, sh, bm)) => {
@@ -377,25 +383,23 @@ impl StudyTable {
         }
         if let Some(bid) = &self.bid_row {
             out.push_str(&format!(
-                "\n### `{bid}`: share of decisions whose chosen chunk ends > 5 px from a random sample's, and `{bid}` − `{vanilla}` (points [95 % paired CI])\n\n"
+                "\n### `{bid}`: share of samples ending > 5 px from its chosen chunk · the weak policy's end spread px · `{bid}` − `{vanilla}` (points [95 % paired CI])\n\n"
             ));
             out.push_str(&header("configuration"));
             for (name, _) in &self.configs {
                 out.push_str(&format!("| {name} |"));
                 for &(a, n) in &cols {
-                    let apart = self
-                        .cell(name, bid, a, n)
-                        .and_then(|c| c.diversity)
-                        .map(|d| d.apart_share);
+                    let d = self.cell(name, bid, a, n).and_then(|c| c.diversity);
+                    let (apart, weak) = (
+                        opt(d.map(|d| d.apart_share), 2),
+                        opt(d.and_then(|d| d.weak_spread_px), 1),
+                    );
                     match self.paired(name, a, n) {
                         Some(p) => out.push_str(&format!(
-                            " {} · {:+.1} [{:+.0}, {:+.0}] |",
-                            opt(apart, 2),
-                            p.diff_pp,
-                            p.ci_pp.0,
-                            p.ci_pp.1
+                            " {apart} · {weak} · {:+.1} [{:+.0}, {:+.0}] |",
+                            p.diff_pp, p.ci_pp.0, p.ci_pp.1
                         )),
-                        None => out.push_str(&format!(" {} |", opt(apart, 2))),
+                        None => out.push_str(&format!(" {apart} · {weak} |")),
                     }
                 }
                 out.push('\n');
@@ -460,5 +464,105 @@ impl StudyTable {
             ));
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(
+        config: &str,
+        row: &str,
+        ah: usize,
+        noise: f64,
+        success: f64,
+        spread: f64,
+    ) -> StudyCell {
+        StudyCell {
+            config: config.into(),
+            row: row.into(),
+            ah,
+            noise,
+            episodes: 100,
+            successes: success as usize,
+            success,
+            ci: (success - 10.0, success + 10.0),
+            mean_tvd: None,
+            noise_px: None,
+            multimodal: None,
+            diversity: Some(Diversity {
+                end_spread_px: spread,
+                apart_share: 0.5,
+                grid_tvd: Some(0.2),
+                weak_spread_px: None,
+            }),
+        }
+    }
+
+    /// Two configurations: `wide` spreads and keeps vanilla good but BID loses; `tight` meets the three
+    /// success targets and nothing else.
+    fn table() -> StudyTable {
+        let mut cells = Vec::new();
+        let mut paired = Vec::new();
+        for (name, spread, s, margin) in [("tight", 2.0, 60.0, 0.0), ("wide", 20.0, 60.0, -10.0)] {
+            for ah in [1, 3] {
+                for noise in [0.0, 1.5] {
+                    cells.push(cell(name, "vanilla", ah, noise, s, spread));
+                    cells.push(cell(name, "BID", ah, noise, s + margin, spread));
+                    paired.push(StudyPaired {
+                        config: name.into(),
+                        ah,
+                        noise,
+                        diff_pp: margin,
+                        ci_pp: (margin - 5.0, margin + 5.0),
+                    });
+                }
+            }
+        }
+        StudyTable {
+            rows: vec!["vanilla".into(), "BID".into()],
+            ah: vec![1, 3],
+            noise: vec![0.0, 1.5],
+            configs: vec![
+                ("tight".into(), DemoFacts::default()),
+                ("wide".into(), DemoFacts::default()),
+            ],
+            not_run: vec![],
+            cells,
+            bid_row: Some("BID".into()),
+            paired,
+        }
+    }
+
+    #[test]
+    fn targets_read_the_spread_the_success_cells_and_the_bid_margin() {
+        let t = table();
+        let tight = t.targets("tight");
+        assert_eq!(tight.met(), 3);
+        assert_eq!(tight.checks[0].map(|c| c.2), Some(false));
+        assert_eq!(tight.checks[4], Some((0.0, 3.0, false)));
+        let wide = t.targets("wide");
+        assert_eq!(wide.met(), 4);
+        // Spread: 20 px of 10 is twice the target; grid TVD 0.2 of 0.45 counts less.
+        assert!((wide.checks[0].unwrap().0 - 2.0).abs() < 1e-12);
+        assert_eq!(t.bid_margin("wide"), Some(-10.0));
+        // Shortfall: only the BID margin misses, by 13 points of a 10-point scale.
+        assert!((wide.shortfall() - 1.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_rule_prefers_more_targets_then_the_smaller_shortfall() {
+        let mut t = table();
+        assert_eq!(t.choose(), Some("wide"));
+        // With the spread equal, both meet 3 targets; `tight` falls shorter (0.56 + 0.3 against 0.56 + 1.3).
+        for c in &mut t.cells {
+            if c.config == "wide" {
+                c.diversity.as_mut().unwrap().end_spread_px = 2.0;
+            }
+        }
+        assert_eq!(t.targets("wide").met(), 3);
+        assert_eq!(t.choose(), Some("tight"));
+        assert!(t.to_markdown().contains("The rule picks **tight**"));
     }
 }
