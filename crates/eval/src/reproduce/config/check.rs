@@ -126,16 +126,17 @@ impl ReproduceConfig {
         if self.report.bins == 0 {
             return bad("report.bins", "must be >= 1".into());
         }
-        if let Some(other) = &self.report.compare_with {
-            if !crate::reproduce::config::presets::PRESETS.contains(&other.as_str()) {
-                return bad(
-                    "report.compare_with",
-                    format!(
-                        "{other:?} is not a preset (expected one of {})",
-                        crate::reproduce::config::presets::PRESETS.join(", ")
-                    ),
-                );
-            }
+        let presets = crate::reproduce::config::presets::PRESETS;
+        if let Some(other) = &self.report.compare_with
+            && !presets.contains(&other.as_str())
+        {
+            return bad(
+                "report.compare_with",
+                format!(
+                    "{other:?} is not a preset (expected one of {})",
+                    presets.join(", ")
+                ),
+            );
         }
         if self.report.paired_bootstrap == 0 {
             return bad("report.paired_bootstrap", "must be >= 1".into());

@@ -450,7 +450,7 @@ impl StudyTable {
                     3
                 ),
                 opt(c.checks[0].map(|x| x.0), 2),
-                opt(self.bid_margin(name).map(|x| x), 1),
+                opt(self.bid_margin(name), 1),
                 marks.join(" "),
                 c.met()
             ));
