@@ -168,7 +168,7 @@ fn evaluate<P: ChunkPolicy + Sync>(
     strong: P,
     weak: P,
 ) -> Result<()> {
-    let selector = config.selector.clone();
+    let selector = config.selector;
     let run = ValidRun::new(config, rollout, &bid::Params::default(), strong.chunk_len())?;
     let lockstep = Lockstep::new(a.batch).context("--batch")?;
     let pool = rayon::ThreadPoolBuilder::new()
