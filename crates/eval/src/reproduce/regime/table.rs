@@ -338,7 +338,18 @@ impl StudyTable {
                 out.push('\n');
             }
         }
-        let tvd_row = self.rows.last().cloned().unwrap_or_default();
+        // The row that estimates a TVD (TV-BID): the first whose cells carry one.
+        let tvd_row = self
+            .rows
+            .iter()
+            .find(|r| {
+                self.cells
+                    .iter()
+                    .any(|c| &c.row == *r && c.mean_tvd.is_some())
+            })
+            .or(self.rows.last())
+            .cloned()
+            .unwrap_or_default();
         out.push_str(&format!(
             "\n### Mean TVD of `{tvd_row}` (the paper's Table 2 first)\n\n"
         ));
