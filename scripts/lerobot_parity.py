@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Parity fixture and speed reference for `crates/lerobot` against LeRobot's own VQ-BeT.
 
-LeRobot pinned: lerobot==0.4.4 (Python 3.11, torch from PyPI), in a virtualenv outside the repository:
+LeRobot pinned: lerobot==0.4.4 (Python 3.11, torch from PyPI), in a virtualenv outside the repository (its folder in $VENV):
 
-    python3.11 -m venv ../venv-lerobot && ../venv-lerobot/bin/pip install lerobot==0.4.4
+    python3.11 -m venv "$VENV" && "$VENV"/bin/pip install lerobot==0.4.4
 
 Steps (from the repository root):
 
@@ -14,10 +14,10 @@ Steps (from the repository root):
     # 3. LeRobot builds its VQBeTPolicy from config.json, loads the weights with strict=True (every name
     #    and shape must match LeRobot's modules), writes its own processor files into the folder, and
     #    records the intermediate outputs on the frames
-    ../venv-lerobot/bin/python scripts/lerobot_parity.py record --ckpt /tmp/lr-ckpt --frames /tmp/lr-frames \
+    "$VENV"/bin/python scripts/lerobot_parity.py record --ckpt /tmp/lr-ckpt --frames /tmp/lr-frames \
         --out crates/lerobot/tests/data
     # 4. speed of LeRobot's CPU forward of the same weights (torch threads = 2)
-    ../venv-lerobot/bin/python scripts/lerobot_parity.py bench --ckpt /tmp/lr-ckpt --frames /tmp/lr-frames
+    "$VENV"/bin/python scripts/lerobot_parity.py bench --ckpt /tmp/lr-ckpt --frames /tmp/lr-frames
 
 `record` writes into --out: `expected.safetensors` (the recorded outputs), the frames and states it
 used, the processor files LeRobot wrote, and `provenance.json`. The fixed codes of the recorded
