@@ -40,17 +40,6 @@ pub struct ConfigSummary {
     pub diversity: Option<Diversity>,
 }
 
-/// The means of the episodes' diversity figures over the episodes that have them.
-fn mean_diversity(all: &[&EpisodeResult]) -> Option<Diversity> {
-    let d: Vec<Diversity> = all.iter().filter_map(|e| e.diversity).collect();
-    (!d.is_empty()).then(|| Diversity {
-        end_spread_px: d.iter().map(|x| x.end_spread_px).sum::<f64>() / d.len() as f64,
-        apart_share: d.iter().map(|x| x.apart_share).sum::<f64>() / d.len() as f64,
-        grid_tvd: mean_of(d.iter().map(|x| x.grid_tvd)),
-        weak_spread_px: mean_of(d.iter().map(|x| x.weak_spread_px)),
-    })
-}
-
 fn mean_of(xs: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     let v: Vec<f64> = xs.flatten().collect();
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
@@ -110,7 +99,9 @@ pub fn summarise<'a>(
                 mean_tvd: mean_of(all.iter().map(|e| e.mean_tvd)),
                 mean_sigma: mean_of(all.iter().map(|e| e.mean_sigma)),
                 mean_latent_diff: mean_of(all.iter().map(|e| e.mean_latent_diff)),
-                diversity: mean_diversity(&all),
+                diversity: Diversity::mean_of(
+                    &all.iter().filter_map(|e| e.diversity).collect::<Vec<_>>(),
+                ),
             }
         })
         .collect()

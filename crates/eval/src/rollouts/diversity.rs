@@ -57,6 +57,21 @@ pub struct Diversity {
     pub weak_spread_px: Option<f64>,
 }
 
+impl Diversity {
+    /// The field-wise means of `items` (each optional field over the items that have it); `None` for
+    /// no items. How episodes' figures aggregate into a cell's.
+    pub fn mean_of(items: &[Diversity]) -> Option<Diversity> {
+        let mean =
+            |xs: Vec<f64>| (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64);
+        (!items.is_empty()).then(|| Diversity {
+            end_spread_px: mean(items.iter().map(|d| d.end_spread_px).collect()).unwrap_or(0.0),
+            apart_share: mean(items.iter().map(|d| d.apart_share).collect()).unwrap_or(0.0),
+            grid_tvd: mean(items.iter().filter_map(|d| d.grid_tvd).collect()),
+            weak_spread_px: mean(items.iter().filter_map(|d| d.weak_spread_px).collect()),
+        })
+    }
+}
+
 /// Accumulates [`Diversity`] over an episode's decisions; owns its scratch (no allocation once warm).
 #[derive(Clone, Debug)]
 pub struct DiversityTracker {

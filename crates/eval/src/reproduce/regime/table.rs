@@ -197,18 +197,7 @@ impl StudyCell {
             mean_tvd: mean(&tvd),
             noise_px: mean(&px),
             multimodal: mean(&mm),
-            diversity: (!div.is_empty()).then(|| {
-                let tvds: Vec<f64> = div.iter().filter_map(|d| d.grid_tvd).collect();
-                let weak: Vec<f64> = div.iter().filter_map(|d| d.weak_spread_px).collect();
-                Diversity {
-                    end_spread_px: mean(&div.iter().map(|d| d.end_spread_px).collect::<Vec<_>>())
-                        .unwrap_or(0.0),
-                    apart_share: mean(&div.iter().map(|d| d.apart_share).collect::<Vec<_>>())
-                        .unwrap_or(0.0),
-                    grid_tvd: mean(&tvds),
-                    weak_spread_px: mean(&weak),
-                }
-            }),
+            diversity: Diversity::mean_of(&div),
         }
     }
 }
