@@ -1,9 +1,11 @@
 //! Repository hygiene checks shared by the tidy test and `cargo xtask tidy`.
 //!
-//! Cross-crate integration tests live in `tests/tests/`; this library holds only what they and the CLI share.
+//! Cross-crate integration tests live in `tests/tests/`; this library holds only what they, the CLI
+//! and the fuzz targets (`fuzz/`, through [`boundaries`]) share.
 
 use std::path::{Path, PathBuf};
 
+pub mod boundaries;
 pub mod imports;
 pub mod lines;
 

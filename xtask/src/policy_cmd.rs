@@ -1,10 +1,9 @@
 //! `cargo xtask policy serve`: drive a VQ-BeT checkpoint and a selector over JSON lines on stdin/stdout.
 
-use anyhow::{Context, Result};
-use std::io::{BufRead, Write};
+use anyhow::Result;
 use std::path::PathBuf;
 
-use eval::rollouts::serve::{ServeParams, Server};
+use eval::rollouts::serve::{ServeLimits, ServeParams, Server, serve_lines};
 use eval::rollouts::spec::RunConfig;
 
 use crate::sampling_args::SamplingArgs;
@@ -21,7 +20,10 @@ Request: {\"session\": \"env0\", \"obs\": [[20 numbers] x 5], \"reset\": false, 
 Response: {\"chunk\": [[x,y] x PH], \"chosen\": i, \"sigma\": f, \"tvd\": f|null} (select) or {\"chunks\": [...]} (samples);\n\
 Batch form (vector environments): {\"batch\": [request, ...]} (distinct sessions) -> {\"batch\": [response, ...]}, one\n\
   batched forward per policy; each answer equals what the request alone would get. A bad item refuses the whole batch.\n\
-A bad request gets {\"error\": \"...\"} and the server continues. EOF ends the server."
+A bad request gets {\"error\": \"...\"} and the server continues; every non-blank line gets exactly one answer, in order.\n\
+Limits (docs/security.md): --max-line-bytes, --max-batch and session names over 256 bytes get an error answer; beyond\n\
+  --max-sessions live sessions the least recently used one is evicted (a note on stderr) and starts afresh if it comes\n\
+  back; --samples above --max-samples is refused at start. EOF ends the server."
     )]
     Serve(ServeArgs),
 }
@@ -48,6 +50,18 @@ pub struct ServeArgs {
     /// Seed of the sessions' random streams.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Longest request line in bytes; a longer one gets an error answer and is skipped.
+    #[arg(long, default_value_t = ServeLimits::default().max_line_bytes)]
+    max_line_bytes: usize,
+    /// Most requests in one batch line.
+    #[arg(long, default_value_t = ServeLimits::default().max_batch)]
+    max_batch: usize,
+    /// Most live sessions; a new one beyond it evicts the least recently used (noted on stderr).
+    #[arg(long, default_value_t = ServeLimits::default().max_sessions)]
+    max_sessions: usize,
+    /// Most samples per decision the server accepts for --samples.
+    #[arg(long, default_value_t = ServeLimits::default().max_samples)]
+    max_samples: usize,
 }
 
 /// Runs a `policy` subcommand.
@@ -67,21 +81,16 @@ pub fn run(c: PolicyCmd) -> Result<()> {
         n_samples: a.sampling.samples,
         temperature: a.sampling.temperature,
         seed: a.seed,
+        limits: ServeLimits {
+            max_line_bytes: a.max_line_bytes,
+            max_batch: a.max_batch,
+            max_sessions: a.max_sessions,
+            max_samples: a.max_samples,
+        },
     };
     let mut server = Server::new(params, strong, weak)?;
-    let stdin = std::io::stdin();
-    let mut out = std::io::stdout().lock();
-    for line in stdin.lock().lines() {
-        let line = line.context("reading stdin")?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let resp = server.handle_line(&line);
-        let text = serde_json::to_string(&resp)?;
-        if writeln!(out, "{text}").and_then(|()| out.flush()).is_err() {
-            // The client went away.
-            break;
-        }
-    }
+    let stdin = std::io::stdin().lock();
+    let stdout = std::io::stdout().lock();
+    serve_lines(&mut server, stdin, stdout, &mut |n| eprintln!("policy serve: {n}"))?;
     Ok(())
 }

@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use pusht_sim::episode::{dataset_scenes, replay, seed_scenes};
+use pusht_sim::episode::{dataset_scenes, seed_scenes};
 use pusht_sim::render::{Scene, encode_gif, encode_png, render};
-use pusht_sim::{Engine, EnvParams, Pose, PushTEnv, ResetOrder, coverage};
+use pusht_sim::request::{RolloutRequest, actions_of, fixed};
+use pusht_sim::{Engine, EnvParams, Pose, PushTEnv, coverage};
 use serde::{Deserialize, Serialize};
 
 use crate::io;
@@ -94,15 +95,6 @@ impl EngineArg {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RolloutIn {
-    init: Vec<f64>,
-    actions: Vec<Vec<f64>>,
-    #[serde(default)]
-    order: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct CoverageIn {
     poses: Vec<Vec<f64>>,
 }
@@ -130,41 +122,12 @@ enum ActionsFile {
     Wrapped { actions: Vec<Vec<f64>> },
 }
 
-/// `values` as `[f64; N]`, checking the length and that every number is finite.
-fn fixed<const N: usize>(what: &str, values: &[f64]) -> Result<[f64; N]> {
-    if values.len() != N {
-        bail!("{what} must have {N} numbers, got {}", values.len());
-    }
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        bail!("{what}[{i}] must be finite, got {}", values[i]);
-    }
-    Ok(std::array::from_fn(|i| values[i]))
-}
-
-fn actions_of(rows: &[Vec<f64>]) -> Result<Vec<[f64; 2]>> {
-    rows.iter()
-        .enumerate()
-        .map(|(k, a)| fixed::<2>(&format!("actions[{k}]"), a))
-        .collect()
-}
-
-fn order_of(order: Option<&str>) -> Result<ResetOrder> {
-    match order {
-        None | Some("legacy") => Ok(ResetOrder::Legacy),
-        Some("exact") => Ok(ResetOrder::Exact),
-        Some(other) => bail!("order must be \"legacy\" or \"exact\", got {other:?}"),
-    }
-}
-
 /// Runs a `sim` subcommand.
 pub fn run(c: SimCmd) -> Result<()> {
     match c {
         SimCmd::Rollout { engine } => {
-            let input: RolloutIn = io::read_stdin_json("rollout")?;
-            let init = fixed::<5>("init", &input.init)?;
-            let actions = actions_of(&input.actions)?;
-            let order = order_of(input.order.as_deref())?;
-            io::print_json(&replay(&mut engine.env()?, init, order, &actions)?)
+            let input: RolloutRequest = io::read_stdin_json("rollout")?;
+            io::print_json(&input.check()?.replay(&mut engine.env()?)?)
         }
         SimCmd::Coverage => {
             let input: CoverageIn = io::read_stdin_json("coverage")?;
@@ -176,7 +139,7 @@ pub fn run(c: SimCmd) -> Result<()> {
                     fixed::<3>(&format!("poses[{k}]"), p)
                         .map(|p| coverage(&Pose::new(p[0], p[1], p[2])))
                 })
-                .collect::<Result<Vec<_>>>()?;
+                .collect::<pusht_sim::Result<Vec<_>>>()?;
             io::print_json(&CoverageOut { coverage })
         }
         SimCmd::Reset { engine } => {
@@ -216,7 +179,7 @@ pub fn run(c: SimCmd) -> Result<()> {
                         )
                     })?;
                     let (ActionsFile::Bare(rows) | ActionsFile::Wrapped { actions: rows }) = file;
-                    actions_of(&rows)?
+                    actions_of("actions", &rows)?
                 }
                 None => Vec::new(),
             };

@@ -33,6 +33,14 @@ pub enum SimError {
         /// Actual length.
         got: usize,
     },
+    /// A field of a request (e.g. `sim rollout`'s JSON) is wrong: the field as the request spells it.
+    #[error("{field} {reason}")]
+    Input {
+        /// The field, with its index (`actions[3]`).
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Encoding an image or animation failed.
     #[error("encoding {what}: {reason}")]
     Encode {

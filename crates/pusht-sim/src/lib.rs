@@ -111,6 +111,7 @@ mod physics;
 mod rapier_engine;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod request;
 pub mod workload;
 
 pub use coverage::{SUCCESS_THRESHOLD, coverage, coverage_of_vertices, is_success, reward};

@@ -6,6 +6,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::borrow::Cow;
 
+/// Most elements an input array may have (16 Mi of them: far above any real chunk set or batch of
+/// actions); a larger one, such as a broadcast view that claims more than it holds, is refused before
+/// anything is copied.
+pub const MAX_ELEMENTS: usize = 1 << 24;
+
 /// An input array of `T` and its shape.
 pub struct Input<'py, T: Element> {
     arr: PyArrayLikeDyn<'py, T, AllowTypeChange>,
@@ -20,6 +25,17 @@ impl<'py, T: Element + Copy + for<'a> FromPyObject<'a, 'py> + 'py> Input<'py, T>
             .extract()
             .map_err(|e| PyValueError::new_err(format!("{name}: not an array of numbers ({e})")))?;
         let shape = arr.shape().to_vec();
+        let elements = shape
+            .iter()
+            .try_fold(1usize, |n, &s| n.checked_mul(s))
+            .unwrap_or(usize::MAX);
+        if elements > MAX_ELEMENTS {
+            return Err(PyValueError::new_err(format!(
+                "{name}: {} elements (shape {}) exceed the limit of {MAX_ELEMENTS}",
+                elements,
+                fmt_shape(&shape)
+            )));
+        }
         Ok(Self { arr, shape })
     }
 

@@ -24,6 +24,13 @@
 //! alone would get: each session keeps its own random streams, and a window's forward does not depend on
 //! the other windows. A batch with any bad request is refused as a whole (`{"error": "batch[i]: ..."}`)
 //! before any session changes.
+//!
+//! **Limits** ([`ServeLimits`], `docs/security.md`): a line longer than `max_line_bytes`, a batch of more
+//! than `max_batch` requests and a session name over [`MAX_SESSION_NAME`] bytes get an error answer; `N`
+//! above `max_samples` is refused when the server starts; beyond `max_sessions` live sessions, a new
+//! session evicts the least recently used one (a note says which, through [`Server::take_notes`]), which
+//! starts afresh — same streams, empty history — if it comes back. [`serve_lines`] is the whole loop of
+//! `cargo xtask policy serve`: raw bytes in, exactly one answer line per non-blank request line out.
 
 use std::collections::BTreeMap;
 
@@ -38,6 +45,12 @@ use crate::rollouts::policy::{
 };
 use crate::rollouts::rng::{EvalPurpose, stream};
 use crate::rollouts::spec::{RunConfig, ValidSelector};
+
+mod limits;
+mod lines;
+
+pub use limits::{MAX_SESSION_NAME, ServeLimits};
+pub use lines::{ServeSummary, serve_lines};
 
 /// One request line.
 #[derive(Clone, Debug, Deserialize)]
@@ -107,6 +120,8 @@ struct Session {
     s: PolicySamples,
     w: PolicySamples,
     losses: Losses,
+    /// The server's clock when the session was last used (its key in the eviction order).
+    last_used: u64,
 }
 
 /// Settings of a server.
@@ -122,6 +137,8 @@ pub struct ServeParams {
     pub temperature: f32,
     /// Seed of the sessions' random streams.
     pub seed: u64,
+    /// What a client may cost.
+    pub limits: ServeLimits,
 }
 
 /// The server's state: a policy pair and its sessions.
@@ -131,6 +148,12 @@ pub struct Server<P: ChunkPolicy> {
     strong: P,
     weak: P,
     sessions: BTreeMap<String, Session>,
+    /// Session names by last use, oldest first (the eviction order).
+    lru: BTreeMap<u64, String>,
+    /// Counts requests served; orders the sessions' last uses.
+    clock: u64,
+    /// Eviction notes not yet taken.
+    notes: Vec<String>,
     /// Windows of the request being served (reused).
     windows: Vec<Window>,
 }
@@ -166,8 +189,15 @@ impl<P: ChunkPolicy> Server<P> {
                 ),
             ));
         }
-        if params.n_samples == 0 {
-            return Err(EvalError::invalid("n_samples", "must be >= 1"));
+        params.limits.check()?;
+        if params.n_samples == 0 || params.n_samples > params.limits.max_samples {
+            return Err(EvalError::invalid(
+                "n_samples",
+                format!(
+                    "{} outside 1..={} (max_samples)",
+                    params.n_samples, params.limits.max_samples
+                ),
+            ));
         }
         if !(params.temperature.is_finite() && params.temperature > 0.0) {
             return Err(EvalError::invalid("temperature", "must be finite and > 0"));
@@ -178,8 +208,26 @@ impl<P: ChunkPolicy> Server<P> {
             strong,
             weak,
             sessions: BTreeMap::new(),
+            lru: BTreeMap::new(),
+            clock: 0,
+            notes: Vec::new(),
             windows: Vec::new(),
         })
+    }
+
+    /// The settings the server runs with.
+    pub fn params(&self) -> &ServeParams {
+        &self.params
+    }
+
+    /// Number of live sessions (at most `max_sessions`).
+    pub fn live_sessions(&self) -> usize {
+        self.sessions.len()
+    }
+
+    /// The notes (session evictions) since the last call, oldest first.
+    pub fn take_notes(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.notes)
     }
 
     /// Handles one request line (single or batch form); never panics on bad input.
@@ -197,7 +245,8 @@ impl<P: ChunkPolicy> Server<P> {
                 "a batch line holds only \"batch\": put session, obs, ... inside each request"
                     .into(),
             )),
-            Some(items) => parse_batch(items).and_then(|reqs| self.handle_batch(reqs)),
+            Some(items) => parse_batch(items, self.params.limits.max_batch)
+                .and_then(|reqs| self.handle_batch(reqs)),
             None => serde_json::from_value::<Request>(value)
                 .map_err(|e| EvalError::Request(format!("bad request: {e}")))
                 .and_then(|req| self.handle(req)),
@@ -219,6 +268,13 @@ impl<P: ChunkPolicy> Server<P> {
     /// Handles the requests of a batch (distinct sessions) with one batched forward per policy;
     /// answers as if each came alone, in order. Refuses the whole batch if one request is bad.
     pub fn handle_batch(&mut self, reqs: Vec<Request>) -> Result<Response> {
+        let max = self.params.limits.max_batch;
+        if reqs.len() > max {
+            return Err(EvalError::Request(format!(
+                "a batch holds at most {max} requests (max_batch), got {}",
+                reqs.len()
+            )));
+        }
         let mut checked = Vec::with_capacity(reqs.len());
         for (i, req) in reqs.into_iter().enumerate() {
             if checked.iter().any(|c: &Checked| c.session == req.session) {
@@ -239,6 +295,12 @@ impl<P: ChunkPolicy> Server<P> {
 
     /// Validates a request (nothing changes on error).
     fn check(&self, req: Request) -> Result<Checked> {
+        if req.session.len() > MAX_SESSION_NAME {
+            return Err(EvalError::Request(format!(
+                "session names are at most {MAX_SESSION_NAME} bytes, got {}",
+                req.session.len()
+            )));
+        }
         if req.obs.len() != OBS_WINDOW || req.obs.iter().any(|o| o.len() != OBS_DIM) {
             return Err(EvalError::Request(format!(
                 "obs must be {OBS_WINDOW} observations of {OBS_DIM} numbers, got {} rows",
@@ -283,13 +345,21 @@ impl<P: ChunkPolicy> Server<P> {
     /// Serves validated requests of distinct sessions: one batched strong forward, one batched weak
     /// forward for those that select with a selector that needs it, then each session's selector.
     fn serve(&mut self, reqs: Vec<Checked>) -> Result<Vec<Response>> {
-        let p = &self.params;
         for r in &reqs {
             if !self.sessions.contains_key(&r.session) {
-                let session = new_session(p, &self.selector, &r.session);
+                self.make_room(&reqs);
+                let session = new_session(&self.params, &self.selector, &r.session);
                 self.sessions.insert(r.session.clone(), session);
             }
         }
+        for r in &reqs {
+            self.clock += 1;
+            let s = self.sessions.get_mut(&r.session).expect("inserted above");
+            self.lru.remove(&s.last_used);
+            s.last_used = self.clock;
+            self.lru.insert(self.clock, r.session.clone());
+        }
+        let p = &self.params;
         for r in reqs.iter().filter(|r| r.reset) {
             let s = self.sessions.get_mut(&r.session).expect("inserted above");
             s.selector.reset();
@@ -377,6 +447,30 @@ impl<P: ChunkPolicy> Server<P> {
     }
 }
 
+impl<P: ChunkPolicy> Server<P> {
+    /// Evicts the least recently used session outside `reqs` while the sessions are at the limit.
+    fn make_room(&mut self, reqs: &[Checked]) {
+        while self.sessions.len() >= self.params.limits.max_sessions {
+            // A batch holds at most max_batch <= max_sessions sessions, so one is outside it.
+            let Some((&t, name)) = self
+                .lru
+                .iter()
+                .find(|(_, n)| !reqs.iter().any(|r| &r.session == *n))
+            else {
+                return;
+            };
+            let name = name.clone();
+            self.lru.remove(&t);
+            self.sessions.remove(&name);
+            self.notes.push(format!(
+                "evicted session {name:?}, the least recently used of {} live sessions \
+                 (max_sessions); it starts afresh if it comes back",
+                self.params.limits.max_sessions
+            ));
+        }
+    }
+}
+
 /// A fresh session: its selector and its random streams, keyed by the server seed and the name.
 fn new_session(p: &ServeParams, selector: &ValidSelector, name: &str) -> Session {
     let episode = name
@@ -390,16 +484,23 @@ fn new_session(p: &ServeParams, selector: &ValidSelector, name: &str) -> Session
         s: PolicySamples::default(),
         w: PolicySamples::default(),
         losses: Losses::new(),
+        last_used: 0,
     }
 }
 
 /// The requests of a batch line's `"batch"` array.
-fn parse_batch(items: &serde_json::Value) -> Result<Vec<Request>> {
+fn parse_batch(items: &serde_json::Value, max: usize) -> Result<Vec<Request>> {
     let items = items
         .as_array()
         .ok_or_else(|| EvalError::Request("\"batch\" must be an array of requests".into()))?;
     if items.is_empty() {
         return Err(EvalError::Request("\"batch\" is empty".into()));
+    }
+    if items.len() > max {
+        return Err(EvalError::Request(format!(
+            "a batch holds at most {max} requests (max_batch), got {}",
+            items.len()
+        )));
     }
     items
         .iter()
@@ -412,159 +513,4 @@ fn parse_batch(items: &serde_json::Value) -> Result<Vec<Request>> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rollouts::policy::ScriptedPolicy;
-    use crate::rollouts::spec::SelectorSpec;
-
-    /// Closed-loop settings for `selector` with `n` samples at `temperature`, sessions seeded by `seed`.
-    fn params(selector: SelectorSpec, n: usize, temperature: f32, seed: u64) -> ServeParams {
-        ServeParams {
-            config: RunConfig {
-                ah: 1,
-                noise: 0.0,
-                selector,
-                temperature: None,
-            },
-            selector: bid::Params::default(),
-            n_samples: n,
-            temperature,
-            seed,
-        }
-    }
-
-    const TV_BID: SelectorSpec = SelectorSpec::TvBid { s: 1.0, bins: 12 };
-
-    fn server() -> Server<ScriptedPolicy> {
-        let params = params(TV_BID, 6, 1.0, 0);
-        Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default()).unwrap()
-    }
-
-    fn obs_line(session: &str, reset: bool) -> String {
-        let o: Vec<f32> = (0..20).map(|i| 200.0 + i as f32).collect();
-        serde_json::json!({"session": session, "obs": vec![o; 5], "reset": reset}).to_string()
-    }
-
-    #[test]
-    fn sessions_keep_their_own_state_and_are_deterministic() {
-        let mut a = server();
-        let first = serde_json::to_string(&a.handle_line(&obs_line("x", true))).unwrap();
-        let second = serde_json::to_string(&a.handle_line(&obs_line("x", false))).unwrap();
-        assert!(first.contains("\"tvd\":null"), "{first}");
-        assert!(
-            !second.contains("\"tvd\":null"),
-            "second decision has a TVD: {second}"
-        );
-        // Another session starts fresh; a second server replays the same answers.
-        let other = serde_json::to_string(&a.handle_line(&obs_line("y", false))).unwrap();
-        assert!(other.contains("\"tvd\":null"));
-        let mut b = server();
-        assert_eq!(
-            serde_json::to_string(&b.handle_line(&obs_line("x", true))).unwrap(),
-            first
-        );
-    }
-
-    #[test]
-    fn bad_requests_get_an_error_line() {
-        let mut a = server();
-        for bad in [
-            "not json",
-            "{\"obs\": [[1.0]]}",
-            "{\"obs\": [], \"mode\": \"x\"}",
-            "{\"obz\": []}",
-        ] {
-            let r = serde_json::to_string(&a.handle_line(bad)).unwrap();
-            assert!(r.starts_with("{\"error\""), "{bad} -> {r}");
-        }
-    }
-
-    fn vqbet_server() -> Server<crate::rollouts::policy::VqBetPolicy> {
-        let cfg = vqbet::Params::tiny().check().unwrap();
-        let policy = |seed| {
-            crate::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, seed))
-                .unwrap()
-        };
-        let params = params(TV_BID, 8, 0.7, 3);
-        Server::new(params, policy(1), policy(2)).unwrap()
-    }
-
-    /// A request of session `name` at step `t` (observations differ per session and step).
-    fn request(name: &str, t: usize, mode: &str) -> serde_json::Value {
-        let k = name.len() as f32;
-        let obs: Vec<Vec<f32>> = (0..5)
-            .map(|o| {
-                (0..20)
-                    .map(|i| 100.0 + 13.0 * k + 7.0 * (t + o) as f32 + 11.0 * i as f32)
-                    .collect()
-            })
-            .collect();
-        serde_json::json!({"session": name, "obs": obs, "reset": t == 0, "mode": mode})
-    }
-
-    fn answer<P: ChunkPolicy>(s: &mut Server<P>, v: &serde_json::Value) -> String {
-        serde_json::to_string(&s.handle_line(&v.to_string())).unwrap()
-    }
-
-    #[test]
-    fn a_batch_answers_each_session_as_if_it_came_alone() {
-        let names = ["a", "bb", "ccc"];
-        let modes = ["select", "samples", "select"];
-        let mut batched = vqbet_server();
-        let mut alone = vqbet_server();
-        for t in 0..4 {
-            let reqs: Vec<_> = names
-                .iter()
-                .zip(modes)
-                .map(|(n, m)| request(n, t, m))
-                .collect();
-            let got: serde_json::Value =
-                serde_json::from_str(&answer(&mut batched, &serde_json::json!({"batch": reqs})))
-                    .unwrap();
-            let got = got["batch"].as_array().expect("a batch response").clone();
-            assert_eq!(got.len(), names.len());
-            // Answer the same requests one by one, in reverse order: sessions are independent.
-            for (i, r) in reqs.iter().enumerate().rev() {
-                let want = answer(&mut alone, r);
-                assert!(!want.contains("error"), "{want}");
-                assert_eq!(got[i].to_string(), want, "step {t}, session {}", names[i]);
-            }
-        }
-    }
-
-    #[test]
-    fn a_bad_batch_is_refused_whole_and_changes_nothing() {
-        let mut s = vqbet_server();
-        let mut fresh = vqbet_server();
-        let good = request("a", 0, "select");
-        let mut bad = request("b", 0, "select");
-        bad["obs"] = serde_json::json!([[1.0]]);
-        for (line, says) in [
-            (serde_json::json!({"batch": [good, bad]}), "batch[1]"),
-            (serde_json::json!({"batch": [good, good]}), "appears twice"),
-            (serde_json::json!({"batch": []}), "empty"),
-            (serde_json::json!({"batch": 3}), "array"),
-            (serde_json::json!({"batch": [good], "session": "a"}), "only"),
-            (serde_json::json!({"batch": [{"obz": 1}]}), "batch[0]"),
-        ] {
-            let r = answer(&mut s, &line);
-            assert!(
-                r.starts_with("{\"error\"") && r.contains(says),
-                "{line} -> {r}"
-            );
-        }
-        // Session "a" was never touched: its first answer equals a fresh server's.
-        assert_eq!(answer(&mut s, &good), answer(&mut fresh, &good));
-    }
-
-    #[test]
-    fn smoothing_selectors_are_refused_with_the_reason() {
-        for spec in [SelectorSpec::Ema, SelectorSpec::TemporalEnsemble] {
-            let params = params(spec, 4, 1.0, 0);
-            let err = Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default())
-                .err()
-                .expect("refused");
-            assert!(err.to_string().contains("smooths"), "{err}");
-        }
-    }
-}
+mod tests;

@@ -1,0 +1,4 @@
+//! Fuzz target `config`: runs `integration_tests::boundaries::config` on every input (see its docs).
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| integration_tests::boundaries::config(data));
