@@ -50,7 +50,11 @@ fn the_fuzz_crate_has_one_target_per_harness() {
         );
         let target = fuzz_dir().join("fuzz_targets").join(format!("{name}.rs"));
         let text = std::fs::read_to_string(&target).expect("the target's source");
-        assert!(text.contains(&format!("boundaries::{name}(data)")), "{}", target.display());
+        assert!(
+            text.contains(&format!("boundaries::{name}(data)")),
+            "{}",
+            target.display()
+        );
     }
 }
 
@@ -124,22 +128,28 @@ mod seeds {
     pub fn stores(put: Put<'_>) {
         let (a, b, c) = (record(0, 2, true), record(1, 1, false), record(0, 2, false));
         put("store", "one", format!("{a}\n{b}\n").as_bytes());
-        put("store", "torn", format!("{a}\n{}", &b[..b.len() / 2]).as_bytes());
+        put(
+            "store",
+            "torn",
+            format!("{a}\n{}", &b[..b.len() / 2]).as_bytes(),
+        );
         put("store", "merge", format!("{a}\n\0{b}\n{a}\n").as_bytes());
         put("store", "conflict", format!("{a}\n\0{c}\n").as_bytes());
     }
 
     fn obs(t: usize) -> serde_json::Value {
         let o: Vec<Vec<f32>> = (0..5)
-            .map(|k| (0..20).map(|i| 150.0 + (7 * (t + k) + 11 * i) as f32).collect())
+            .map(|k| {
+                (0..20)
+                    .map(|i| 150.0 + (7 * (t + k) + 11 * i) as f32)
+                    .collect()
+            })
             .collect();
         serde_json::json!(o)
     }
 
     pub fn serve(put: Put<'_>) {
-        let one = |s: &str, t: usize, mode: &str| {
-            serde_json::json!({"session": s, "obs": obs(t), "reset": t == 0, "mode": mode})
-        };
+        let one = |s: &str, t: usize, mode: &str| serde_json::json!({"session": s, "obs": obs(t), "reset": t == 0, "mode": mode});
         let lines = [
             one("a", 0, "select"),
             one("a", 1, "select"),
@@ -171,7 +181,15 @@ mod seeds {
                 })
                 .collect::<Vec<_>>()
         };
-        for selector in ["random", "coherence", "contrast", "bid", "tv-bid", "sw-bid", "bid-reference"] {
+        for selector in [
+            "random",
+            "coherence",
+            "contrast",
+            "bid",
+            "tv-bid",
+            "sw-bid",
+            "bid-reference",
+        ] {
             let req = serde_json::json!({
                 "selector": selector,
                 "candidates": chunks(0.0),

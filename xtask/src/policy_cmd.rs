@@ -91,6 +91,8 @@ pub fn run(c: PolicyCmd) -> Result<()> {
     let mut server = Server::new(params, strong, weak)?;
     let stdin = std::io::stdin().lock();
     let stdout = std::io::stdout().lock();
-    serve_lines(&mut server, stdin, stdout, &mut |n| eprintln!("policy serve: {n}"))?;
+    serve_lines(&mut server, stdin, stdout, &mut |n| {
+        eprintln!("policy serve: {n}")
+    })?;
     Ok(())
 }

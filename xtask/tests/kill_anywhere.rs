@@ -64,9 +64,23 @@ fn files(root: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// A temporary file or folder of an atomic write (`.name.<pid>-<n>...`): hidden, and not zarr
+/// metadata.
 fn is_temp(rel: &Path) -> bool {
-    let name = rel.file_name().unwrap().to_string_lossy();
-    name.starts_with('.') && name.ends_with(".tmp")
+    rel.components().any(|c| {
+        let c = c.as_os_str().to_string_lossy();
+        c.starts_with('.') && ![".zgroup", ".zarray", ".zattrs"].contains(&c.as_ref())
+    })
+}
+
+/// Whether `bytes` at `rel` is a whole file of its kind (for files the finished run has in another
+/// version, e.g. a checkpoint rewritten as training goes on).
+fn whole(b: &Path, rel: &Path, bytes: &[u8]) -> bool {
+    match rel.extension().and_then(|e| e.to_str()) {
+        Some("safetensors") => vqbet::checkpoint::load(&b.join(rel)).is_ok(),
+        Some("json") => serde_json::from_slice::<serde_json::Value>(bytes).is_ok(),
+        _ => false,
+    }
 }
 
 /// Checks that no path under `b` holds a partial file (see the module docs), against the finished
@@ -81,12 +95,17 @@ fn no_partial_file(a: &Path, b: &Path, when: &str) -> usize {
         let got = std::fs::read(b.join(&rel)).unwrap();
         let want = std::fs::read(a.join(&rel));
         if rel.extension().is_some_and(|e| e == "jsonl") {
-            let want = String::from_utf8(want.expect("a store of the finished run")).unwrap();
+            // An append-only log: complete lines of the finished run's, then at most a torn line.
+            let want = want.map(|w| String::from_utf8_lossy(&w).into_owned());
             let got = String::from_utf8_lossy(&got);
             let complete = got.rsplit_once('\n').map_or("", |(head, _)| head);
             for line in complete.lines() {
+                let known = match &want {
+                    Ok(w) => w.lines().any(|w| w == line),
+                    Err(_) => serde_json::from_str::<serde_json::Value>(line).is_ok(),
+                };
                 assert!(
-                    want.lines().any(|w| w == line),
+                    known,
                     "{when}: {} holds a record the finished run does not",
                     rel.display()
                 );
@@ -95,7 +114,7 @@ fn no_partial_file(a: &Path, b: &Path, when: &str) -> usize {
         }
         match want {
             Ok(want) => assert!(
-                got == want,
+                got == want || whole(b, &rel, &got),
                 "{when}: {} differs from the finished run's ({} vs {} bytes)",
                 rel.display(),
                 got.len(),
@@ -183,15 +202,20 @@ fn sigkill_at_random_points_then_rerun_ends_byte_identical() {
         );
         assert!(x == y, "{f} differs after the interrupted run");
     }
-    no_partial_file(&a, &b, "at the end");
+    let stray = no_partial_file(&a, &b, "at the end");
     eprintln!(
-        "kill anywhere: {} kills ({}), {temps} temporary files seen; uninterrupted run {:.1} s, test {:.1} s",
+        "kill anywhere: {} kills ({}), {temps} temporary files seen after kills, {stray} left at the \
+         end; uninterrupted run {:.1} s, test {:.1} s",
         kills.len(),
         kills.join(", "),
         total.as_secs_f64(),
         t0.elapsed().as_secs_f64()
     );
-    assert!(kills.len() >= 10, "only {} kills landed: {kills:?}", kills.len());
+    assert!(
+        kills.len() >= 10,
+        "only {} kills landed: {kills:?}",
+        kills.len()
+    );
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
 }

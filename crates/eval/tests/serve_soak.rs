@@ -80,7 +80,11 @@ fn malformed(d: &mut Dice) -> Vec<u8> {
         1 => vec![b'{', 0xff, 0xfe, b'}'],
         2 => vec![b'x'; LIMITS.max_line_bytes + 1 + d.next(100) as usize],
         3 => b"{\"batch\": [{\"obs\": []}]}".to_vec(),
-        4 => format!("{{\"batch\": [{}]}}", vec!["{}"; LIMITS.max_batch + 1].join(",")).into_bytes(),
+        4 => format!(
+            "{{\"batch\": [{}]}}",
+            vec!["{}"; LIMITS.max_batch + 1].join(",")
+        )
+        .into_bytes(),
         _ => b"[1, 2, \"three\"".to_vec(),
     }
 }
@@ -107,16 +111,25 @@ impl Write for Counting<'_> {
 /// Resident set size of this process in bytes.
 fn rss() -> u64 {
     let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    let pages: u64 = statm.split_whitespace().nth(1).and_then(|v| v.parse().ok()).unwrap_or(0);
+    let pages: u64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
     pages * 4096
 }
 
 /// Replays `history` (requests and the answers they got) of one session lifetime on a fresh server.
-fn replay(history: &[(serde_json::Value, String)]) {
+fn replay(history: &[(serde_json::Value, serde_json::Value)]) {
     let mut fresh = server();
     for (req, got) in history {
-        let want = serde_json::to_string(&fresh.handle_line(&req.to_string())).unwrap();
-        assert_eq!(&want, got, "session answer differs from a fresh server's for {req}");
+        // Through text, as the answers came: f32 numbers print as their shortest decimal.
+        let text = serde_json::to_string(&fresh.handle_line(&req.to_string())).unwrap();
+        let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            &want, got,
+            "session answer differs from a fresh server's for {req}"
+        );
     }
 }
 
@@ -125,7 +138,8 @@ fn a_long_mixed_session_load_is_answered_in_order_and_stays_bounded() {
     let t0 = std::time::Instant::now();
     let mut d = Dice(5);
     let mut srv = server();
-    let mut histories: BTreeMap<String, Vec<(serde_json::Value, String)>> = BTreeMap::new();
+    let mut histories: BTreeMap<String, Vec<(serde_json::Value, serde_json::Value)>> =
+        BTreeMap::new();
     let (mut sent, mut lifetimes, mut evictions, mut step) = (0, 0usize, 0usize, 0u64);
     let mut warm_rss = 0;
     let mut seen = std::collections::BTreeSet::new();
@@ -197,14 +211,14 @@ fn a_long_mixed_session_load_is_answered_in_order_and_stays_bounded() {
                 Expect::Single(name, req) => {
                     assert!(v.get("error").is_none(), "{a}");
                     seen.insert(name.clone());
-                    histories.entry(name).or_default().push((req, a.to_string()));
+                    histories.entry(name).or_default().push((req, v.clone()));
                 }
                 Expect::Batch(items) => {
                     let got = v["batch"].as_array().unwrap_or_else(|| panic!("{a}"));
                     assert_eq!(got.len(), items.len());
                     for ((name, req), g) in items.into_iter().zip(got) {
                         seen.insert(name.clone());
-                        histories.entry(name).or_default().push((req, g.to_string()));
+                        histories.entry(name).or_default().push((req, g.clone()));
                     }
                 }
             }
@@ -229,5 +243,8 @@ fn a_long_mixed_session_load_is_answered_in_order_and_stays_bounded() {
     );
     assert!(seen.len() >= 1_000, "{} sessions", seen.len());
     assert!(evictions > 0, "the session limit was reached");
-    assert!(growth < 64 << 20, "resident memory grew by {growth} bytes after warm-up");
+    assert!(
+        growth < 64 << 20,
+        "resident memory grew by {growth} bytes after warm-up"
+    );
 }

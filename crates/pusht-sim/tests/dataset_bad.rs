@@ -272,3 +272,30 @@ fn not_a_dataset() {
     let err = PushTDataset::read(c.file(".zgroup")).unwrap_err();
     assert!(err.to_string().contains("not a directory"), "{err}");
 }
+
+#[test]
+fn metadata_claiming_a_huge_array_is_refused_before_any_allocation() {
+    // 2^40 rows in one chunk (the decoded array would be terabytes), then 2^21 rows in one-row chunk
+    // files (listing them would not end in reasonable time): both refused from the metadata alone.
+    for (rows, chunk, says) in [
+        ("1099511627776", "1099511627776", "bytes"),
+        ("2097152", "1", "chunks"),
+    ] {
+        let c = Copy::new("huge");
+        let meta = "data/n_contacts/.zarray";
+        c.edit(
+            meta,
+            "\"shape\": [\n        122,",
+            &format!("\"shape\": [\n        {rows},"),
+        );
+        c.edit(
+            meta,
+            "\"chunks\": [\n        40,",
+            &format!("\"chunks\": [\n        {chunk},"),
+        );
+        let err = c.read_err();
+        assert!(matches!(err, DatasetError::TooLarge { .. }), "{err}");
+        assert_names(&err, "data/n_contacts");
+        assert!(err.to_string().contains(says), "{err}");
+    }
+}

@@ -221,6 +221,54 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
     from_bytes(&bytes, path)
 }
 
+/// Refuses a configuration whose model the file cannot hold, before the model is allocated: every
+/// tensor of the model is stored in the file, so every width is at most the file's floats, the layer
+/// count at most its tensors, and the parameters at most its floats (the metadata alone would
+/// otherwise size the allocation).
+fn fits_in_file(
+    params: &Params,
+    cfg: &crate::ValidConfig,
+    bytes: usize,
+    tensors: usize,
+) -> std::result::Result<(), String> {
+    let floats = (bytes / 4) as u64;
+    let too_big = |what: &str, n: u64| {
+        format!("config metadata implies {what} {n}, more than the file's {bytes} bytes can hold")
+    };
+    // The architecture's integers, wherever they sit in the sections that shape tensors.
+    let value = serde_json::to_value(params).map_err(|e| e.to_string())?;
+    for section in ["data", "vqvae", "gpt", "heads"] {
+        let mut stack = vec![&value[section]];
+        while let Some(v) = stack.pop() {
+            match v {
+                serde_json::Value::Number(n) if n.as_u64().is_some_and(|n| n > floats) => {
+                    return Err(too_big(
+                        &format!("a {section} size of"),
+                        n.as_u64().unwrap_or(0),
+                    ));
+                }
+                serde_json::Value::Array(items) => stack.extend(items),
+                serde_json::Value::Object(map) => stack.extend(map.values()),
+                _ => {}
+            }
+        }
+    }
+    if cfg.gpt.n_layer > tensors {
+        return Err(too_big("transformer layers:", cfg.gpt.n_layer as u64));
+    }
+    let v = &cfg.vqvae;
+    let rvq = (v.layers as u64)
+        .saturating_mul(v.codes as u64)
+        .saturating_mul(v.latent_dim as u64 + 1);
+    let layouts = crate::vqvae::VqVaeArch::new(cfg).layout.len() as u64
+        + crate::model::PriorArch::new(cfg).layout.len() as u64;
+    let total = rvq.saturating_add(layouts);
+    if total > floats {
+        return Err(too_big("a parameter count of", total));
+    }
+    Ok(())
+}
+
 /// Parses checkpoint bytes; `path` is only used in error messages.
 pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
     let err = |m: String| Error::ckpt(path, m);
@@ -253,6 +301,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
         min: [0.0; OBS_DIM],
         max: [1.0; OBS_DIM],
     };
+    fits_in_file(&params, &cfg, bytes.len(), st.names().len()).map_err(err)?;
     let mut model = VqBet::<f32>::random(&cfg, stats0, 0);
     let train = match metadata.get("kind").map(String::as_str) {
         Some("model") => None,

@@ -47,7 +47,8 @@ impl ParamLayout {
         decay: bool,
         transposed: bool,
     ) -> usize {
-        let len: usize = shape.iter().product();
+        // Saturating: a checkpoint's claimed sizes are compared against the file before allocation.
+        let len: usize = shape.iter().fold(1, |n, &d| n.saturating_mul(d));
         let offset = self.len;
         assert!(
             !transposed || shape.len() == 2,
@@ -61,7 +62,7 @@ impl ParamLayout {
             decay,
             transposed,
         });
-        self.len += len;
+        self.len = self.len.saturating_add(len);
         offset
     }
 

@@ -185,10 +185,33 @@ fn corrupt_and_mismatched_files_are_rejected_clearly() {
     // Config metadata that does not match the tensors, or is invalid.
     let other_cfg = rewrite(&good, |_, meta| {
         let mut p: Params = serde_json::from_str(&meta["config"]).unwrap();
-        p.gpt.n_embd = 48;
+        p.gpt.n_embd = 16;
         meta.insert("config".into(), serde_json::to_string(&p).unwrap());
     });
     assert!(err_of(&other_cfg).contains("has shape"));
+    // A configuration whose model the file could not hold is refused before it is allocated.
+    for (edit, says) in [
+        (
+            (|p: &mut Params| p.gpt.n_embd = 1 << 40) as fn(&mut Params),
+            "a gpt size of",
+        ),
+        (|p: &mut Params| p.gpt.n_layer = 1000, "transformer layers"),
+        (
+            |p: &mut Params| p.vqvae.codes = 4096,
+            "a parameter count of",
+        ),
+    ] {
+        let huge = rewrite(&good, |_, meta| {
+            let mut p: Params = serde_json::from_str(&meta["config"]).unwrap();
+            edit(&mut p);
+            meta.insert("config".into(), serde_json::to_string(&p).unwrap());
+        });
+        let e = err_of(&huge);
+        assert!(
+            e.contains(says) && e.contains("more than the file's"),
+            "{e}"
+        );
+    }
     let invalid_cfg = rewrite(&good, |_, meta| {
         let mut p: Params = serde_json::from_str(&meta["config"]).unwrap();
         p.gpt.n_head = 5;

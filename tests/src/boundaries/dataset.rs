@@ -1,5 +1,5 @@
 //! Datasets: a zarr directory (metadata JSON and compressed chunk files) read as
-//! `pusht_sim::dataset::PushTDataset::read` reads it.
+//! `pusht_sim::dataset::PushTDataset::read` reads it, and listed as `dataset inspect` lists it.
 //!
 //! The fuzz input is a small archive of files, each `[name length: u8][name][size: u16 LE][bytes]`;
 //! [`pack_dir`] makes one from a real dataset for the seed corpus.
@@ -38,7 +38,10 @@ pub fn dataset(data: &[u8]) {
     }
     if let Ok(ds) = PushTDataset::read(&root) {
         ds.validate().expect("a dataset that reads validates");
-        let _ = ds.stats();
+        // `dataset inspect` lists every array, the ones not read too.
+        if let Ok(info) = pusht_sim::dataset::inspect(&root) {
+            assert_eq!(info.stats.steps, ds.len());
+        }
     }
 }
 
@@ -48,7 +51,8 @@ fn safe_name(name: &[u8]) -> Option<&str> {
     let ok = !s.is_empty()
         && !s.starts_with('/')
         && s.split('/').all(|c| !c.is_empty() && c != "." && c != "..")
-        && s.bytes().all(|b| b.is_ascii_alphanumeric() || b"._-/".contains(&b));
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"._-/".contains(&b));
     ok.then_some(s)
 }
 

@@ -6,10 +6,8 @@ use std::path::PathBuf;
 pub fn scratch(what: &str) -> PathBuf {
     let thread = format!("{:?}", std::thread::current().id());
     let digits: String = thread.chars().filter(char::is_ascii_digit).collect();
-    let dir = std::env::temp_dir().join(format!(
-        "tvbid-fuzz-{what}-{}-{digits}",
-        std::process::id()
-    ));
+    let dir =
+        std::env::temp_dir().join(format!("tvbid-fuzz-{what}-{}-{digits}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch folder");
     dir

@@ -39,13 +39,21 @@ pub fn serve(data: &[u8]) {
     let summary = serve_lines(&mut server, data, &mut out, &mut |_| {}).expect("reading a slice");
     assert!(server.live_sessions() <= LIMITS.max_sessions);
     let answers: Vec<&[u8]> = out.split(|&b| b == b'\n').collect();
-    assert_eq!(answers.last(), Some(&&b""[..]), "answers end with a newline");
+    assert_eq!(
+        answers.last(),
+        Some(&&b""[..]),
+        "answers end with a newline"
+    );
     let answers = &answers[..answers.len() - 1];
     assert_eq!(answers.len(), request_lines(data, LIMITS.max_line_bytes));
     assert_eq!(answers.len(), summary.requests);
     for a in answers {
         let v: serde_json::Value = serde_json::from_slice(a).expect("an answer is JSON");
-        let keys: Vec<&String> = v.as_object().expect("an answer is an object").keys().collect();
+        let keys: Vec<&String> = v
+            .as_object()
+            .expect("an answer is an object")
+            .keys()
+            .collect();
         assert!(
             matches!(
                 keys.first().map(|k| k.as_str()),

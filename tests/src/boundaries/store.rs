@@ -41,7 +41,10 @@ pub fn store(data: &[u8]) {
     if let Ok(written) = merge::<UnitRecord>(&inputs, &out) {
         let merged = Store::<UnitRecord>::open(&out).expect("a merged store opens");
         assert_eq!(merged.len(), written);
-        assert!(opened.iter().all(|&n| n <= written), "merge keeps every record");
+        assert!(
+            opened.iter().all(|&n| n <= written),
+            "merge keeps every record"
+        );
         // Merging again adds nothing.
         assert_eq!(merge::<UnitRecord>(&inputs, &out).expect("merges again"), 0);
     }

@@ -108,6 +108,15 @@ pub enum DatasetError {
         /// What is inconsistent.
         reason: String,
     },
+    /// An array's metadata claims more than a dataset may hold ([`super::MAX_ARRAY_BYTES`],
+    /// [`super::MAX_CHUNKS`]); refused before anything is allocated.
+    #[error("array `{array}` is too large to read: {reason}")]
+    TooLarge {
+        /// Array path inside the dataset.
+        array: String,
+        /// The size claimed and the limit.
+        reason: String,
+    },
     /// A value is NaN or infinite.
     #[error("array `{array}` has a non-finite value at row {row}")]
     NonFinite {

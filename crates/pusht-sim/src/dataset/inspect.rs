@@ -88,6 +88,20 @@ fn array_info(store: &std::sync::Arc<Store>, path: &Path, name: &str) -> Result<
         .chunk_shape(&vec![0; ndim])
         .map(|c| c.iter().map(|x| x.get()).collect())
         .unwrap_or_default();
+    // An extra array (not read, e.g. `data/img`) is still listed chunk by chunk: bound its grid first.
+    let chunks_total = array
+        .chunk_grid_shape()
+        .iter()
+        .try_fold(1u64, |n, &d| n.checked_mul(d))
+        .filter(|&n| n <= super::MAX_CHUNKS)
+        .ok_or_else(|| super::DatasetError::TooLarge {
+            array: name.to_string(),
+            reason: format!(
+                "its chunk grid {:?} has over {} chunks",
+                array.chunk_grid_shape(),
+                super::MAX_CHUNKS
+            ),
+        })?;
     let (chunks_stored, stored_bytes) = zarr_io::chunk_files(store, &array);
     let read = [
         layout::STATE,
@@ -104,7 +118,7 @@ fn array_info(store: &std::sync::Arc<Store>, path: &Path, name: &str) -> Result<
         chunks,
         compressor: codec_text(array.metadata()),
         chunks_stored,
-        chunks_total: array.chunk_grid_shape().iter().product(),
+        chunks_total,
         stored_bytes,
         read,
     })

@@ -72,6 +72,13 @@ pub struct PushTDataset {
     pub episode_ends: Vec<usize>,
 }
 
+/// Most bytes one array of a dataset may decode to (1 GiB: 13 million steps of keypoints); larger
+/// metadata is refused before anything is allocated (`docs/security.md`).
+pub const MAX_ARRAY_BYTES: u64 = 1 << 30;
+
+/// Most chunk files one array may have.
+pub const MAX_CHUNKS: u64 = 1 << 20;
+
 /// Borrowed rows of one episode.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Episode<'a> {

@@ -173,6 +173,7 @@ where
             found: shape,
         });
     }
+    check_size(&array, spec)?;
     if spec.all_chunks
         && let Some((chunk, key)) = missing_chunks(store, &array)?.into_iter().next()
     {
@@ -189,6 +190,32 @@ where
             message: locate_bad_chunk::<T>(&array).unwrap_or_else(|| e.to_string()),
         }),
     }
+}
+
+/// Refuses an array whose metadata claims more bytes or chunk files than a dataset may hold, before
+/// its chunks are listed or decoded (the metadata alone would otherwise size the allocation).
+fn check_size(array: &Array<Store>, spec: &Spec) -> Result<()> {
+    let product = |dims: &[u64]| dims.iter().try_fold(1u64, |n, &d| n.checked_mul(d));
+    let too_large = |reason: String| DatasetError::TooLarge {
+        array: spec.name.to_string(),
+        reason,
+    };
+    let bytes = product(array.shape()).and_then(|n| n.checked_mul(spec.elem.size()));
+    if bytes.is_none_or(|b| b > super::MAX_ARRAY_BYTES) {
+        return Err(too_large(format!(
+            "shape {:?} is over {} bytes",
+            array.shape(),
+            super::MAX_ARRAY_BYTES
+        )));
+    }
+    if product(array.chunk_grid_shape()).is_none_or(|c| c > super::MAX_CHUNKS) {
+        return Err(too_large(format!(
+            "its chunk grid {:?} has over {} chunks",
+            array.chunk_grid_shape(),
+            super::MAX_CHUNKS
+        )));
+    }
+    Ok(())
 }
 
 /// After a failed read, decodes chunk by chunk to name the file at fault (error path only).

@@ -58,7 +58,11 @@ pub fn serve_lines<P: ChunkPolicy>(
         summary.errors += usize::from(matches!(resp, Response::Error { .. }));
         let mut text = serde_json::to_vec(&resp).expect("responses serialise");
         text.push(b'\n');
-        if output.write_all(&text).and_then(|()| output.flush()).is_err() {
+        if output
+            .write_all(&text)
+            .and_then(|()| output.flush())
+            .is_err()
+        {
             summary.output_closed = true;
             break;
         }

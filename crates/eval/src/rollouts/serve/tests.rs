@@ -70,8 +70,7 @@ fn bad_requests_get_an_error_line() {
 fn vqbet_server() -> Server<crate::rollouts::policy::VqBetPolicy> {
     let cfg = vqbet::Params::tiny().check().unwrap();
     let policy = |seed| {
-        crate::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, seed))
-            .unwrap()
+        crate::rollouts::policy::VqBetPolicy::new(vqbet::bench::random_policy(&cfg, seed)).unwrap()
     };
     let params = params(TV_BID, 8, 0.7, 3);
     Server::new(params, policy(1), policy(2)).unwrap()
@@ -189,7 +188,11 @@ fn the_line_loop_answers_every_request_line_once_whatever_its_bytes() {
     assert_eq!(answers.len(), 4, "{answers:?}");
     assert!(answers[0].starts_with("{\"chunk\""), "{}", answers[0]);
     assert!(answers[1].contains("not UTF-8"), "{}", answers[1]);
-    assert!(answers[2].contains("longer than 3000 bytes"), "{}", answers[2]);
+    assert!(
+        answers[2].contains("longer than 3000 bytes"),
+        "{}",
+        answers[2]
+    );
     assert!(answers[3].starts_with("{\"chunk\""), "{}", answers[3]);
     // The over-long line did not disturb the session: the same two requests on a fresh server.
     let (fresh, _) = serve_bytes(&mut server(), format!("{good}\n{good}\n").as_bytes());
@@ -212,7 +215,11 @@ fn batches_and_session_names_beyond_their_limits_are_refused() {
     assert!(r.contains("session names are at most"), "{r}");
     assert_eq!(s.live_sessions(), 0, "refused requests create no session");
     let two = serde_json::json!({"batch": [req("a"), req("b")]}).to_string();
-    assert!(serde_json::to_string(&s.handle_line(&two)).unwrap().starts_with("{\"batch\""));
+    assert!(
+        serde_json::to_string(&s.handle_line(&two))
+            .unwrap()
+            .starts_with("{\"batch\"")
+    );
 }
 
 #[test]
@@ -234,7 +241,10 @@ fn the_least_recently_used_session_is_evicted_with_a_note_and_restarts_fresh() {
     let (answers, notes) = serve_bytes(&mut s, input.as_bytes());
     assert_eq!(answers.len(), 5);
     assert_eq!(notes.len(), 2, "{notes:?}");
-    assert!(notes[0].contains("\"b\"") && notes[1].contains("\"a\""), "{notes:?}");
+    assert!(
+        notes[0].contains("\"b\"") && notes[1].contains("\"a\""),
+        "{notes:?}"
+    );
     assert_eq!(s.live_sessions(), 2);
     // b's second life answers as b's first did (same streams, no history).
     assert_eq!(answers[4], answers[1]);
