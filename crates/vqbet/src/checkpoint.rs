@@ -226,7 +226,6 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
 /// count at most its tensors, and the parameters at most its floats (the metadata alone would
 /// otherwise size the allocation).
 fn fits_in_file(
-    params: &Params,
     cfg: &crate::ValidConfig,
     bytes: usize,
     tensors: usize,
@@ -236,7 +235,7 @@ fn fits_in_file(
         format!("config metadata implies {what} {n}, more than the file's {bytes} bytes can hold")
     };
     // The architecture's integers, wherever they sit in the sections that shape tensors.
-    let value = serde_json::to_value(params).map_err(|e| e.to_string())?;
+    let value = serde_json::to_value(cfg.params()).map_err(|e| e.to_string())?;
     for section in ["data", "vqvae", "gpt", "heads"] {
         let mut stack = vec![&value[section]];
         while let Some(v) = stack.pop() {
@@ -301,7 +300,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
         min: [0.0; OBS_DIM],
         max: [1.0; OBS_DIM],
     };
-    fits_in_file(&params, &cfg, bytes.len(), st.names().len()).map_err(err)?;
+    fits_in_file(&cfg, bytes.len(), st.names().len()).map_err(err)?;
     let mut model = VqBet::<f32>::random(&cfg, stats0, 0);
     let train = match metadata.get("kind").map(String::as_str) {
         Some("model") => None,

@@ -58,14 +58,6 @@ impl Elem {
         }
     }
 
-    /// Bytes per element.
-    pub(crate) fn size(self) -> u64 {
-        match self {
-            Elem::F32 => 4,
-            Elem::I64 => 8,
-        }
-    }
-
     /// Readable name used in error messages.
     pub(crate) fn name(self) -> &'static str {
         match self {

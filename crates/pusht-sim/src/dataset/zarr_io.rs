@@ -200,7 +200,7 @@ fn check_size(array: &Array<Store>, spec: &Spec) -> Result<()> {
         array: spec.name.to_string(),
         reason,
     };
-    let bytes = product(array.shape()).and_then(|n| n.checked_mul(spec.elem.size()));
+    let bytes = product(array.shape()).and_then(|n| n.checked_mul(spec.elem.size() as u64));
     if bytes.is_none_or(|b| b > super::MAX_ARRAY_BYTES) {
         return Err(too_large(format!(
             "shape {:?} is over {} bytes",
