@@ -119,6 +119,7 @@ mod seeds {
                     mean_latent_diff: None,
                     noise_size: None,
                     multimodal_share: None,
+                    diversity: None,
                 })
                 .collect(),
         };

@@ -18,7 +18,7 @@ use vqbet::rng::splitmix64;
 const REQUESTS: usize = 100_000;
 const SESSIONS: u64 = 1_200;
 const LIMITS: ServeLimits = ServeLimits {
-    max_line_bytes: 4096,
+    max_line_bytes: 8192,
     max_batch: 8,
     max_sessions: 256,
     max_samples: 16,

@@ -197,7 +197,7 @@ fn corrupt_and_mismatched_files_are_rejected_clearly() {
         ),
         (|p: &mut Params| p.gpt.n_layer = 1000, "transformer layers"),
         (
-            |p: &mut Params| p.vqvae.codes = 4096,
+            |p: &mut Params| p.vqvae.codes = 256,
             "a parameter count of",
         ),
     ] {
