@@ -74,11 +74,18 @@ fn is_temp(rel: &Path) -> bool {
 }
 
 /// Whether `bytes` at `rel` is a whole file of its kind (for files the finished run has in another
-/// version, e.g. a checkpoint rewritten as training goes on).
-fn whole(b: &Path, rel: &Path, bytes: &[u8]) -> bool {
+/// version `want`, e.g. a checkpoint or the loss log rewritten as training goes on).
+fn whole(b: &Path, rel: &Path, bytes: &[u8], want: &[u8]) -> bool {
     match rel.extension().and_then(|e| e.to_str()) {
         Some("safetensors") => vqbet::checkpoint::load(&b.join(rel)).is_ok(),
         Some("json") => serde_json::from_slice::<serde_json::Value>(bytes).is_ok(),
+        // The loss log so far: whole lines, the first rows of the finished run's.
+        Some("csv") => bytes.ends_with(b"\n") && want.starts_with(bytes),
+        Some("svg") => bytes.trim_ascii_end().ends_with(b"</svg>"),
+        // The report carries this run's stage times: whole when it is the finished run's document
+        // with other numbers (its end is written, its line count is the same).
+        Some("html") => bytes.trim_ascii_end().ends_with(b"</html>"),
+        Some("md") => bytes.split(|&c| c == b'\n').count() == want.split(|&c| c == b'\n').count(),
         _ => false,
     }
 }
@@ -114,7 +121,7 @@ fn no_partial_file(a: &Path, b: &Path, when: &str) -> usize {
         }
         match want {
             Ok(want) => assert!(
-                got == want || whole(b, &rel, &got),
+                got == want || whole(b, &rel, &got, &want),
                 "{when}: {} differs from the finished run's ({} vs {} bytes)",
                 rel.display(),
                 got.len(),

@@ -35,7 +35,7 @@ pub enum ContactTiming {
 
 /// Environment parameters (unchecked). Build with `EnvParams::default()` and adjust fields.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnvParams {
     /// Episode length in actions (`truncated` becomes true at this step count). Default 300.
     pub max_episode_steps: u32,

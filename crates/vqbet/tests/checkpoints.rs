@@ -196,10 +196,7 @@ fn corrupt_and_mismatched_files_are_rejected_clearly() {
             "a gpt size of",
         ),
         (|p: &mut Params| p.gpt.n_layer = 1000, "transformer layers"),
-        (
-            |p: &mut Params| p.vqvae.codes = 256,
-            "a parameter count of",
-        ),
+        (|p: &mut Params| p.vqvae.codes = 256, "a parameter count of"),
     ] {
         let huge = rewrite(&good, |_, meta| {
             let mut p: Params = serde_json::from_str(&meta["config"]).unwrap();

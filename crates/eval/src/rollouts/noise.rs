@@ -85,6 +85,7 @@ impl std::fmt::Display for NoiseScheme {
 
 /// Noise level η and scheme.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NoiseParams {
     /// The noise level η (the paper's 0, 1.0, 1.5).
     pub level: f64,

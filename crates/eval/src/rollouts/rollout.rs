@@ -58,6 +58,7 @@ use crate::rollouts::spec::{RunConfig, ValidSelector};
 
 /// How episodes are run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RolloutParams {
     /// Action horizon AH (1 = closed loop, 3 = open loop); 1 ≤ AH ≤ PH.
     pub ah: usize,
