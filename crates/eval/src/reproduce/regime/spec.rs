@@ -81,6 +81,10 @@ pub struct RegimeEntry {
     /// Edits of the base's `[train]`.
     #[serde(default)]
     pub train: toml::Table,
+    /// Edits of the base's `[eval]` (a sampling-time knob such as `rollout.temperature`: the same
+    /// checkpoint, sampled otherwise).
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub eval: toml::Table,
     /// Which checkpoint of the training run is the strong policy: its end (`"final"`, the default) or
     /// its validation optimum (`"best-val"`: early stopping, the same training run).
     #[serde(default, skip_serializing_if = "StrongCheckpoint::is_final")]
@@ -222,7 +226,11 @@ impl StudyFile {
         let mut value =
             toml::Table::try_from(base).map_err(|e| EvalError::invalid("base", e.to_string()))?;
         let mut added = Vec::new();
-        for (section, edits) in [("demos", &entry.demos), ("train", &entry.train)] {
+        for (section, edits) in [
+            ("demos", &entry.demos),
+            ("train", &entry.train),
+            ("eval", &entry.eval),
+        ] {
             if let Some(toml::Value::Table(t)) = value.get_mut(section) {
                 merge(t, edits, section, &mut added)?;
             }
@@ -241,7 +249,7 @@ impl StudyFile {
                         Some(p) => {
                             EvalError::invalid(p.clone(), "no such setting in the base preset")
                         }
-                        None => EvalError::invalid("demos/train", m.to_string()),
+                        None => EvalError::invalid("demos/train/eval", m.to_string()),
                     }
                 })?;
         c.preset = format!("regime-{}", entry.name);
@@ -452,5 +460,31 @@ train = { data = { obs_jitter_px = 1.5 } }
         assert!(err(&dup).contains("config[1].name"));
         let base = FILE.replace("base = \"smoke\"", "base = \"nope\"");
         assert!(err(&base).starts_with("base:"));
+    }
+
+    #[test]
+    fn a_sampling_time_edit_changes_the_rollout_and_nothing_trained() {
+        let warm = FILE.replace(
+            "train = { data = { obs_jitter_px = 1.5 } }",
+            "eval = { rollout = { temperature = 2.0 } }",
+        );
+        let study = StudyFile::from_toml_str(&warm).unwrap().check().unwrap();
+        let base = ReproduceConfig::preset("smoke").unwrap();
+        let c = &study.entries[1].config;
+        assert_eq!(c.eval.rollout.temperature, 2.0);
+        assert_eq!(c.train, base.train);
+        assert_eq!(
+            study.entries[0].config.eval.rollout.temperature,
+            base.eval.rollout.temperature
+        );
+        // An entry without sampling edits does not spell them (its results folder keeps its key).
+        let plain = StudyFile::from_toml_str(FILE).unwrap();
+        assert!(!toml::to_string(&plain).unwrap().contains("eval"));
+        let typo = warm.replace("temperature = 2.0", "temprature = 2.0");
+        let err = StudyFile::from_toml_str(&typo)
+            .and_then(|f| f.check())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("config.dart.eval.rollout.temprature"), "{err}");
     }
 }
