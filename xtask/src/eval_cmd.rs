@@ -134,7 +134,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
 }
 
 /// `lerobot:DIR` → `DIR`.
-fn lerobot_dir(spec: &str, flag: &str) -> Result<PathBuf> {
+pub(crate) fn lerobot_dir(spec: &str, flag: &str) -> Result<PathBuf> {
     match spec.strip_prefix("lerobot:") {
         Some(dir) if !dir.is_empty() => Ok(PathBuf::from(dir)),
         _ => bail!("{flag} must be lerobot:DIR (a LeRobot VQ-BeT checkpoint folder), got {spec:?}"),
@@ -142,7 +142,7 @@ fn lerobot_dir(spec: &str, flag: &str) -> Result<PathBuf> {
 }
 
 /// Loads `--policy lerobot:DIR` and, when `selector` uses one, `--weak lerobot:DIR`.
-fn load_lerobot(
+pub(crate) fn load_lerobot(
     spec: &str,
     weak: Option<&Path>,
     name: &str,

@@ -1,8 +1,10 @@
-//! `cargo xtask policy serve`: drive a VQ-BeT checkpoint and a selector over JSON lines on stdin/stdout.
+//! `cargo xtask policy serve`: drive a VQ-BeT checkpoint (or a LeRobot VQ-BeT folder) and a selector
+//! over JSON lines on stdin/stdout.
 
 use anyhow::Result;
 use std::path::PathBuf;
 
+use eval::rollouts::policy::ChunkPolicy;
 use eval::rollouts::serve::{ServeLimits, ServeParams, Server, serve_lines};
 use eval::rollouts::spec::RunConfig;
 
@@ -16,6 +18,8 @@ pub enum PolicyCmd {
         long_about = "Serve a checkpoint over JSON lines, e.g. to drive it from Python inside gym-pusht.\n\n\
 Request: {\"session\": \"env0\", \"obs\": [[20 numbers] x 5], \"reset\": false, \"mode\": \"select\"|\"samples\", \"prior\": [[x,y] x (PH-AH)] | null}\n\
   obs: the observation window, oldest first (9 block keypoints x,y then agent x,y, pixels); session defaults to \"default\";\n\
+  with --policy lerobot:DIR (an image policy) send \"states\": [[agent x, agent y, block x, block y, block angle] x 5]\n\
+  instead of obs: the server renders gym-pusht's 96 x 96 frames from them;\n\
   reset starts a new episode in the session; prior overrides the session's own (its last chosen chunk shifted by AH).\n\
 Response: {\"chunk\": [[x,y] x PH], \"chosen\": i, \"sigma\": f, \"tvd\": f|null} (select) or {\"chunks\": [...]} (samples);\n\
 Batch form (vector environments): {\"batch\": [request, ...]} (distinct sessions) -> {\"batch\": [response, ...]}, one\n\
@@ -31,10 +35,15 @@ Limits (docs/security.md): --max-line-bytes, --max-batch and session names over 
 /// Arguments of `policy serve`.
 #[derive(clap::Args)]
 pub struct ServeArgs {
-    /// Strong policy checkpoint.
-    #[arg(long)]
-    checkpoint: PathBuf,
-    /// Weak policy checkpoint (default: weak.safetensors beside --checkpoint; needed by BID selectors).
+    /// Strong policy checkpoint (VQ-BeT safetensors).
+    #[arg(long, required_unless_present = "policy", conflicts_with = "policy")]
+    checkpoint: Option<PathBuf>,
+    /// Strong policy as `lerobot:DIR`: a LeRobot VQ-BeT checkpoint folder (config.json +
+    /// model.safetensors); requests then carry simulator states instead of keypoints.
+    #[arg(long, value_name = "lerobot:DIR")]
+    policy: Option<String>,
+    /// Weak policy (needed by BID selectors): a checkpoint (default: weak.safetensors beside
+    /// --checkpoint), or `lerobot:DIR` with --policy.
     #[arg(long)]
     weak: Option<PathBuf>,
     /// Selector: random, coherence, contrast, bid, tv-bid, sw-bid, bid-reference (the smoothing
@@ -68,8 +77,6 @@ pub struct ServeArgs {
 pub fn run(c: PolicyCmd) -> Result<()> {
     let PolicyCmd::Serve(a) = c;
     let selector = a.sampling.selector(&a.selector)?;
-    let (strong, weak) =
-        crate::eval_cmd::load_policies(&a.checkpoint, a.weak.as_deref(), &a.selector, &selector)?;
     let params = ServeParams {
         config: RunConfig {
             ah: a.ah,
@@ -88,6 +95,27 @@ pub fn run(c: PolicyCmd) -> Result<()> {
             max_samples: a.max_samples,
         },
     };
+    match (&a.policy, &a.checkpoint) {
+        (Some(spec), _) => {
+            let (strong, weak) =
+                crate::eval_cmd::load_lerobot(spec, a.weak.as_deref(), &a.selector, &selector)?;
+            serve(params, strong, weak)
+        }
+        (None, Some(checkpoint)) => {
+            let (strong, weak) = crate::eval_cmd::load_policies(
+                checkpoint,
+                a.weak.as_deref(),
+                &a.selector,
+                &selector,
+            )?;
+            serve(params, strong, weak)
+        }
+        (None, None) => anyhow::bail!("--checkpoint or --policy is required"),
+    }
+}
+
+/// Serves stdin to stdout until EOF.
+fn serve<P: ChunkPolicy>(params: ServeParams, strong: P, weak: P) -> Result<()> {
     let mut server = Server::new(params, strong, weak)?;
     let stdin = std::io::stdin().lock();
     let stdout = std::io::stdout().lock();

@@ -10,6 +10,8 @@ use std::time::Instant;
 use eval::reproduce::config::{ReproduceConfig, ValidReproduceConfig};
 use eval::reproduce::outcome::Outcome;
 use eval::reproduce::pipeline::{Force, Observer, Options};
+use eval::rollouts::lerobot::LerobotPolicy;
+use eval::rollouts::policy::PolicyPair;
 use eval::rollouts::records::UnitRecord;
 use eval::rollouts::spec::Shard;
 use eval::rollouts::store::Store;
@@ -75,6 +77,15 @@ pub struct ReproduceArgs {
     /// Fail instead of making demonstrations or checkpoints (array tasks: they never race to make them).
     #[arg(long, conflicts_with = "force")]
     cached_only: bool,
+    /// Decode a LeRobot VQ-BeT checkpoint folder (`lerobot:DIR`: config.json + model.safetensors, e.g.
+    /// lerobot/vqbet_pusht) instead of training one: demonstrations and training are skipped, every
+    /// other stage runs as configured, and the results folder is keyed by the checkpoint's contents.
+    #[arg(long, value_name = "lerobot:DIR", conflicts_with = "force")]
+    policy: Option<String>,
+    /// The weak policy of forward contrast with --policy (`lerobot:DIR`; bid_lerobot used an early
+    /// checkpoint of the same training run).
+    #[arg(long, value_name = "lerobot:DIR", requires = "policy")]
+    weak: Option<String>,
     #[command(flatten)]
     slurm: crate::slurm_cmd::SlurmArgs,
 }
@@ -174,8 +185,17 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         print!("{}", cfg.to_documented_toml());
         return Ok(());
     }
+    // A caller's checkpoints: their own results folder, no demonstrations or training.
+    let external = a
+        .policy
+        .as_deref()
+        .map(|spec| external(&a, spec, &cfg))
+        .transpose()?;
     if a.slurm.slurm {
-        return crate::slurm_cmd::run(&a.slurm, &cfg, &a.root);
+        return match &external {
+            Some(e) => crate::slurm_cmd::run(&a.slurm, &e.cfg, &a.root, Some(e.dirs.clone())),
+            None => crate::slurm_cmd::run(&a.slurm, &cfg, &a.root, None),
+        };
     }
     let shard = start(a.shard.as_deref(), a.threads)?;
     let has = |s: ForceStage| a.force.contains(&s);
@@ -195,7 +215,29 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     };
     let t0 = Instant::now();
     let mut obs = Bars::new();
-    let run = eval::reproduce::pipeline::reproduce(&cfg, &a.root, &opts, &mut obs)?;
+    let run = match external {
+        Some(e) if a.prepare_only => {
+            eprintln!(
+                "prepared: {} needs no demonstrations or training",
+                e.description
+            );
+            return Ok(());
+        }
+        Some(e) => eval::reproduce::pipeline::evaluate(
+            &e.cfg,
+            &a.root,
+            PolicyPair {
+                strong: &e.strong,
+                weak: &e.weak,
+            },
+            &Options {
+                policy: Some(e.description),
+                ..opts
+            },
+            &mut obs,
+        )?,
+        None => eval::reproduce::pipeline::reproduce(&cfg, &a.root, &opts, &mut obs)?,
+    };
     obs.finish();
     match run.outcome {
         Outcome::Prepared | Outcome::ShardDone => Ok(()),
@@ -225,6 +267,55 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The caller's checkpoints of `--policy lerobot:DIR --weak lerobot:DIR`.
+struct External {
+    /// The configuration under a preset name keyed by both folders' contents: its own results folder.
+    cfg: ValidReproduceConfig,
+    strong: LerobotPolicy,
+    weak: LerobotPolicy,
+    /// The folders (strong, weak).
+    dirs: [PathBuf; 2],
+    /// What the report says was decoded.
+    description: String,
+}
+
+/// Loads `--policy` and `--weak` and keys the results folder by their contents.
+fn external(a: &ReproduceArgs, spec: &str, cfg: &ValidReproduceConfig) -> Result<External> {
+    let Some(weak) = &a.weak else {
+        bail!(
+            "--weak lerobot:DIR is required with --policy: BID and TV-BID's forward contrast need a weak policy"
+        );
+    };
+    let (sdir, wdir) = (
+        crate::eval_cmd::lerobot_dir(spec, "--policy")?,
+        crate::eval_cmd::lerobot_dir(weak, "--weak")?,
+    );
+    let strong = LerobotPolicy::load(&sdir).context("--policy")?;
+    let weak = LerobotPolicy::load(&wdir).context("--weak")?;
+    let (ks, kw) = (
+        LerobotPolicy::folder_key(&sdir).context("--policy")?,
+        LerobotPolicy::folder_key(&wdir).context("--weak")?,
+    );
+    let mut c: ReproduceConfig = (**cfg).clone();
+    // Idempotent: the SLURM jobs read the snapshot of the renamed configuration back.
+    let suffix = format!("-lerobot-{ks}-{kw}");
+    if !c.preset.ends_with(&suffix) {
+        c.preset.push_str(&suffix);
+    }
+    let description = format!(
+        "the LeRobot VQ-BeT checkpoint `{}` (contents {ks}) with the weak policy `{}` (contents {kw}); no demonstrations or training",
+        sdir.display(),
+        wdir.display()
+    );
+    Ok(External {
+        cfg: c.check()?,
+        strong,
+        weak,
+        dirs: [sdir, wdir],
+        description,
+    })
 }
 
 /// Parses `--shard` (everything when absent), installs the Ctrl-C flag and builds the global pool of

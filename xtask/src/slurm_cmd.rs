@@ -52,7 +52,14 @@ pub struct SlurmArgs {
 }
 
 /// Runs `reproduce-table1 --slurm`.
-pub fn run(a: &SlurmArgs, cfg: &ValidReproduceConfig, root: &Path) -> Result<()> {
+/// `policy`: the LeRobot checkpoint folders (strong, weak) of `reproduce-table1 --policy`, which the jobs
+/// decode instead of a trained VQ-BeT (`cfg` then names their results folder).
+pub fn run(
+    a: &SlurmArgs,
+    cfg: &ValidReproduceConfig,
+    root: &Path,
+    policy: Option<[PathBuf; 2]>,
+) -> Result<()> {
     let Some(shards) = a.shards else {
         bail!("--slurm needs --shards N (the number of array tasks)");
     };
@@ -77,6 +84,7 @@ pub fn run(a: &SlurmArgs, cfg: &ValidReproduceConfig, root: &Path) -> Result<()>
         bin_given: a.bin.is_some(),
         print_only: a.print_sbatch,
         wait: a.wait.then(|| Duration::from_secs(a.poll_seconds.max(1))),
+        policy,
     };
     let outcome = run_submission(
         cfg,

@@ -82,6 +82,9 @@ pub struct Options {
     pub lockstep: Lockstep,
     /// Version line of the report (crate version, git revision).
     pub version: String,
+    /// What the report says was decoded when [`evaluate`] runs the caller's policies (e.g. "LeRobot
+    /// VQ-BeT checkpoint `DIR`"); `None`: the trained VQ-BeT, or "the caller's policies".
+    pub policy: Option<String>,
 }
 
 impl Default for Options {
@@ -94,6 +97,7 @@ impl Default for Options {
             threads: 0,
             lockstep: Lockstep::default(),
             version: format!("tv-bid {}", env!("CARGO_PKG_VERSION")),
+            policy: None,
         }
     }
 }
@@ -451,6 +455,7 @@ impl<'a> Pipeline<'a> {
             policies,
             &self.stages,
             &self.opts.version,
+            self.opts.policy.as_deref(),
         )?;
         self.record("report", false, 0, t);
         Ok(Outcome::Reported {

@@ -28,7 +28,11 @@ use crate::rollouts::rollout::run_episode;
 use crate::rollouts::spec::{RunConfig, SelectorSpec, WorkUnit};
 
 /// The protocol paragraph: what was trained, the two stages' start states, the statistics.
-fn protocol_text(cfg: &ValidReproduceConfig, demos: Option<(usize, usize)>) -> String {
+fn protocol_text(
+    cfg: &ValidReproduceConfig,
+    demos: Option<(usize, usize)>,
+    policy: Option<&str>,
+) -> String {
     let p = &cfg.protocol;
     let r = &cfg.eval.rollout;
     format!(
@@ -42,10 +46,11 @@ fn protocol_text(cfg: &ValidReproduceConfig, demos: Option<(usize, usize)>) -> S
          strong + {} weak samples per decision at temperature {}, success = coverage > 0.95 within {} \
          steps, action noise: {}. ± is the sample std over seeds (ddof = 1, as the paper's); brackets are \
          95 % bootstrap intervals over episodes.",
-        match demos {
-            Some((episodes, steps)) =>
+        match (policy, demos) {
+            (Some(policy), _) => format!("the policy decoded is {policy}"),
+            (None, Some((episodes, steps))) =>
                 format!("VQ-BeT trained on {episodes} expert demonstrations ({steps} steps)"),
-            None => "the caller's policies".to_string(),
+            (None, None) => "the caller's policies".to_string(),
         },
         p.tuning.base,
         p.stride,
@@ -82,6 +87,10 @@ fn gifs<P: ChunkPolicy>(
             .map(|s| s.spec),
     );
     let mut out = Vec::new();
+    // The one-episode recorder takes keypoint windows; a pixel policy runs only in lockstep.
+    if policies.strong.pixels() {
+        return Ok(out);
+    }
     for sel in picks.into_iter().take(cfg.report.gifs) {
         let unit = WorkUnit {
             config: RunConfig {
@@ -173,6 +182,7 @@ pub(super) fn write<P: ChunkPolicy>(
     policies: PolicyPair<'_, P>,
     stages: &[StageRun],
     version: &str,
+    policy: Option<&str>,
 ) -> Result<(ProtocolReport, ReportFiles)> {
     let dir = &paths.results;
     let fig_dir = dir.join("figures");
@@ -229,7 +239,7 @@ pub(super) fn write<P: ChunkPolicy>(
         noise_size_markdown(&noise_rows)
     };
     let gifs = gifs(cfg, &pr, policies, dir)?;
-    let demos = if paths.dataset.exists() {
+    let demos = if policy.is_none() && paths.dataset.exists() {
         let ds = pusht_sim::dataset::PushTDataset::read(&paths.dataset)?;
         Some((ds.num_episodes(), ds.len()))
     } else {
@@ -242,7 +252,7 @@ pub(super) fn write<P: ChunkPolicy>(
             cfg.preset
         ));
     }
-    preamble.push(protocol_text(cfg, demos));
+    preamble.push(protocol_text(cfg, demos, policy));
     let mut timing =
         String::from("| stage | cached | units run | wall time (s) |\n|---|---|---|---|\n");
     for s in stages {

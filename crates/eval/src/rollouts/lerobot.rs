@@ -73,6 +73,28 @@ impl LerobotPolicy {
         Self::new(Arc::new(model))
     }
 
+    /// A cache key of a checkpoint folder's contents (FNV-1a 64 of `config.json` then
+    /// `model.safetensors`, 12 hex digits): results of one checkpoint never mix with another's.
+    pub fn folder_key(dir: &Path) -> Result<String> {
+        use std::io::Read;
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut buf = vec![0u8; 1 << 20];
+        for name in ["config.json", "model.safetensors"] {
+            let path = dir.join(name);
+            let mut f = std::fs::File::open(&path).map_err(|e| EvalError::io(&path, e))?;
+            loop {
+                let n = f.read(&mut buf).map_err(|e| EvalError::io(&path, e))?;
+                if n == 0 {
+                    break;
+                }
+                for &b in &buf[..n] {
+                    h = (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3);
+                }
+            }
+        }
+        Ok(format!("{:012x}", h >> 16))
+    }
+
     /// The wrapped policy.
     pub fn inner(&self) -> &lerobot_vqbet::Policy {
         &self.policy

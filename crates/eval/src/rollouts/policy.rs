@@ -360,3 +360,57 @@ impl ChunkPolicy for ScriptedPolicy {
         Ok(())
     }
 }
+
+/// [`ScriptedPolicy`] as a pixel policy, for tests of the pixel path without a network: it is sampled
+/// from simulator states ([`ChunkPolicy::sample_states`]), aiming from the block's position and the
+/// agent's as the scripted pusher aims from the keypoints' centre.
+#[derive(Clone, Debug, Default)]
+pub struct ScriptedPixelPolicy(pub ScriptedPolicy);
+
+impl ChunkPolicy for ScriptedPixelPolicy {
+    fn chunk_len(&self) -> usize {
+        self.0.chunk_len
+    }
+
+    fn latent_dim(&self) -> usize {
+        2
+    }
+
+    fn pixels(&self) -> bool {
+        true
+    }
+
+    fn sample(
+        &mut self,
+        _window: &[[f32; OBS_DIM]; OBS_WINDOW],
+        _n: usize,
+        _temperature: f32,
+        _rng: &mut ChaCha8Rng,
+        _out: &mut PolicySamples,
+    ) -> Result<()> {
+        Err(EvalError::invalid(
+            "policy",
+            "a pixel policy is sampled from simulator states (sample_states)",
+        ))
+    }
+
+    fn sample_states(
+        &mut self,
+        states: &[[f64; 5]; OBS_WINDOW],
+        n: usize,
+        temperature: f32,
+        rng: &mut ChaCha8Rng,
+        out: &mut PolicySamples,
+    ) -> Result<()> {
+        let mut window = [[0f32; OBS_DIM]; OBS_WINDOW];
+        for (w, s) in window.iter_mut().zip(states) {
+            for k in 0..9 {
+                w[2 * k] = s[2] as f32;
+                w[2 * k + 1] = s[3] as f32;
+            }
+            w[18] = s[0] as f32;
+            w[19] = s[1] as f32;
+        }
+        self.0.sample(&window, n, temperature, rng, out)
+    }
+}

@@ -52,6 +52,9 @@ pub struct JobFolder {
     pub shard_stores: [Vec<PathBuf>; 2],
     /// Job name prefix, e.g. `tvbid-paper`.
     pub job_name: String,
+    /// The caller's LeRobot checkpoint folders (strong, weak) the jobs decode instead of the trained
+    /// VQ-BeT (`--policy lerobot:DIR --weak lerobot:DIR`); `None`: the trained one.
+    pub policy: Option<[PathBuf; 2]>,
 }
 
 impl JobFolder {
@@ -88,6 +91,7 @@ impl JobFolder {
             }),
             job_name: format!("tvbid-{clean}"),
             dir,
+            policy: None,
         }
     }
 
@@ -163,7 +167,14 @@ pub fn render(job: Job, f: &JobFolder, p: &ValidSlurmParams) -> Result<String> {
     directive("--open-mode=append".into());
     // A failed dependency cancels the dependent job instead of leaving it pending forever.
     directive("--kill-on-invalid-dep=yes".into());
-    let common = format!("--config {config} --root {root}");
+    let mut common = format!("--config {config} --root {root}");
+    if let Some([strong, weak]) = &f.policy {
+        common.push_str(&format!(
+            " --policy lerobot:{} --weak lerobot:{}",
+            script_path(strong)?,
+            script_path(weak)?
+        ));
+    }
     let threads = "--threads \"${SLURM_CPUS_PER_TASK:-1}\"";
     let body = match job {
         Job::Prepare => format!(
@@ -296,7 +307,7 @@ pub fn needs_prepare(paths: &Paths) -> bool {
 /// artifacts of its prepare job, its frozen binary, and the stores of every other shard exist.
 pub fn check_resubmission(f: &JobFolder, paths: &Paths, tasks: &[usize]) -> Result<()> {
     let bad = |m: String| Err(EvalError::invalid("--tasks", m));
-    if needs_prepare(paths) {
+    if f.policy.is_none() && needs_prepare(paths) {
         return bad(format!(
             "--tasks resumes shards of an earlier --slurm run, but its demonstrations or checkpoints \
              ({}, {}) are missing: submit the whole run (without --tasks)",

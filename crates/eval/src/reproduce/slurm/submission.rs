@@ -27,6 +27,9 @@ pub struct SubmissionRequest {
     pub print_only: bool,
     /// Wait for the jobs, polling the queue at this interval.
     pub wait: Option<Duration>,
+    /// LeRobot checkpoint folders (strong, weak) the jobs decode instead of training a VQ-BeT: no
+    /// prepare job, and `cfg` names the results folder of those checkpoints.
+    pub policy: Option<[PathBuf; 2]>,
 }
 
 /// How a submission ended (failures are errors that say what to resubmit).
@@ -67,11 +70,19 @@ pub fn run_submission(
         .canonicalize()
         .map_err(|e| EvalError::invalid("--bin", format!("{}: {e}", req.bin.display())))?;
     let paths = cfg.paths(&root);
-    let f = JobFolder::new(&paths, &root, p.shards, &cfg.preset);
+    let mut f = JobFolder::new(&paths, &root, p.shards, &cfg.preset);
+    if let Some([s, w]) = &req.policy {
+        let abs = |d: &Path, flag: &str| {
+            d.canonicalize()
+                .map_err(|e| EvalError::invalid(flag, format!("{}: {e}", d.display())))
+        };
+        f.policy = Some([abs(s, "--policy")?, abs(w, "--weak")?]);
+    }
     if let Some(t) = &p.tasks {
         check_resubmission(&f, &paths, t)?;
     }
-    let with_prepare = p.tasks.is_none() && needs_prepare(&paths);
+    // A caller's policy needs neither demonstrations nor training.
+    let with_prepare = p.tasks.is_none() && f.policy.is_none() && needs_prepare(&paths);
     let keep_bin = p.tasks.is_some() && !req.bin_given;
     write_job_folder(&f, &p, cfg, &bin, keep_bin)?;
     if req.print_only {

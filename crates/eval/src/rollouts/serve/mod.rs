@@ -9,6 +9,9 @@
 //! ```
 //!
 //! * `obs`: the observation window, oldest first: 9 block keypoints (x, y) then the agent (x, y), pixels;
+//! * `states` instead of `obs` for a pixel policy (LeRobot's image VQ-BeT): the last 5 simulator states
+//!   `[agent x, agent y, block x, block y, block angle]`, oldest first, from which the server renders
+//!   gym-pusht's frames (pixel-identical); such requests are served one at a time;
 //! * `reset`: start a new episode in this session (forget the selector history and the prior);
 //! * `mode`: `"select"` (default) returns the chosen chunk; `"samples"` returns the N strong chunks;
 //! * `prior`: the previous chunk's remaining `PH − AH` actions, if the caller tracks them (e.g. noised);
@@ -59,8 +62,12 @@ pub struct Request {
     /// Session name.
     #[serde(default = "default_session")]
     pub session: String,
-    /// Observation window, oldest first.
+    /// Observation window, oldest first (keypoint policies).
+    #[serde(default)]
     pub obs: Vec<Vec<f32>>,
+    /// The last simulator states, oldest first (pixel policies).
+    #[serde(default)]
+    pub states: Option<Vec<Vec<f64>>>,
     /// Start a new episode.
     #[serde(default)]
     pub reset: bool,
@@ -162,6 +169,8 @@ pub struct Server<P: ChunkPolicy> {
 struct Checked {
     session: String,
     window: Window,
+    /// A pixel policy's simulator states.
+    states: Option<[[f64; 5]; OBS_WINDOW]>,
     reset: bool,
     select: bool,
     prior: Option<Vec<[f32; 2]>>,
@@ -301,17 +310,33 @@ impl<P: ChunkPolicy> Server<P> {
                 req.session.len()
             )));
         }
-        if req.obs.len() != OBS_WINDOW || req.obs.iter().any(|o| o.len() != OBS_DIM) {
-            return Err(EvalError::Request(format!(
-                "obs must be {OBS_WINDOW} observations of {OBS_DIM} numbers, got {} rows",
-                req.obs.len()
-            )));
-        }
-        if req.obs.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(EvalError::Request(
-                "obs contains a non-finite number".into(),
-            ));
-        }
+        let states = if self.strong.pixels() {
+            if !req.obs.is_empty() {
+                return Err(EvalError::Request(
+                    "this policy observes frames: send \"states\" (the last 5 simulator states), not \"obs\""
+                        .into(),
+                ));
+            }
+            Some(check_states(req.states.as_deref())?)
+        } else {
+            if req.states.is_some() {
+                return Err(EvalError::Request(
+                    "this policy observes keypoints: send \"obs\", not \"states\"".into(),
+                ));
+            }
+            if req.obs.len() != OBS_WINDOW || req.obs.iter().any(|o| o.len() != OBS_DIM) {
+                return Err(EvalError::Request(format!(
+                    "obs must be {OBS_WINDOW} observations of {OBS_DIM} numbers, got {} rows",
+                    req.obs.len()
+                )));
+            }
+            if req.obs.iter().flatten().any(|v| !v.is_finite()) {
+                return Err(EvalError::Request(
+                    "obs contains a non-finite number".into(),
+                ));
+            }
+            None
+        };
         let select = match req.mode.as_str() {
             "select" => true,
             "samples" => false,
@@ -336,6 +361,7 @@ impl<P: ChunkPolicy> Server<P> {
         Ok(Checked {
             session: req.session,
             window,
+            states,
             reset: req.reset,
             select,
             prior: req.prior,
@@ -374,10 +400,40 @@ impl<P: ChunkPolicy> Server<P> {
                 items.push((reqs[k].window, session));
             }
         }
+        let needs_weak = p.config.selector.needs_weak();
+        if self.strong.pixels() {
+            // A pixel policy renders and encodes one window at a time (its frame cache is shared).
+            let mut by_request: Vec<usize> = (0..items.len()).collect();
+            by_request.sort_by_key(|&i| order[i]);
+            for i in by_request {
+                let r = &reqs[order[i]];
+                let states = r
+                    .states
+                    .as_ref()
+                    .expect("checked: pixel requests carry states");
+                let s = &mut *items[i].1;
+                self.strong.sample_states(
+                    states,
+                    p.n_samples,
+                    p.temperature,
+                    &mut s.rng_strong,
+                    &mut s.s,
+                )?;
+                if r.select && needs_weak {
+                    self.weak.sample_states(
+                        states,
+                        p.n_samples,
+                        p.temperature,
+                        &mut s.rng_weak,
+                        &mut s.w,
+                    )?;
+                }
+            }
+            items.clear();
+        }
         let mut group: Vec<usize> = (0..items.len()).collect();
         group.sort_by_key(|&i| order[i]);
         let (n, temp) = (p.n_samples, p.temperature);
-        let needs_weak = p.config.selector.needs_weak();
         // Strong samples for every request, weak ones for those that select with a contrast selector.
         for weak in [false, true] {
             if weak {
@@ -486,6 +542,28 @@ fn new_session(p: &ServeParams, selector: &ValidSelector, name: &str) -> Session
         losses: Losses::new(),
         last_used: 0,
     }
+}
+
+/// Bound on a state's coordinates (pixels, radians): far outside the 512-px arena, never near a
+/// rasteriser's integer limits.
+const STATE_BOUND: f64 = 1e4;
+
+/// A pixel request's `states`: [`OBS_WINDOW`] finite simulator states of 5 numbers.
+fn check_states(states: Option<&[Vec<f64>]>) -> Result<[[f64; 5]; OBS_WINDOW]> {
+    let bad = || {
+        EvalError::Request(format!(
+            "states must be {OBS_WINDOW} simulator states of 5 numbers within ±{STATE_BOUND} (agent x, agent y, block x, block y, block angle)"
+        ))
+    };
+    let states = states.ok_or_else(bad)?;
+    if states.len() != OBS_WINDOW || states.iter().flatten().any(|v| !(v.abs() <= STATE_BOUND)) {
+        return Err(bad());
+    }
+    let mut out = [[0.0; 5]; OBS_WINDOW];
+    for (o, s) in out.iter_mut().zip(states) {
+        *o = s.as_slice().try_into().map_err(|_| bad())?;
+    }
+    Ok(out)
 }
 
 /// The requests of a batch line's `"batch"` array.

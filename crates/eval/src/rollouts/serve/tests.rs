@@ -1,7 +1,7 @@
 //! Tests of the policy server: sessions, batches, refusals, limits.
 
 use super::*;
-use crate::rollouts::policy::ScriptedPolicy;
+use crate::rollouts::policy::{ScriptedPixelPolicy, ScriptedPolicy};
 use crate::rollouts::spec::SelectorSpec;
 
 /// Closed-loop settings for `selector` with `n` samples at `temperature`, sessions seeded by `seed`.
@@ -287,4 +287,59 @@ fn limits_are_checked_when_the_server_starts() {
             .expect("refused");
         assert!(err.to_string().contains(says), "{err}");
     }
+}
+
+fn states_request(session: &str, x: f64) -> serde_json::Value {
+    let s: Vec<Vec<f64>> = (0..5)
+        .map(|t| vec![x + t as f64, 200.0, 300.0, 310.0, 0.5])
+        .collect();
+    serde_json::json!({"session": session, "states": s})
+}
+
+#[test]
+fn a_pixel_policy_is_served_from_simulator_states() {
+    let make = || {
+        Server::new(
+            params(TV_BID, 6, 1.0, 3),
+            ScriptedPixelPolicy::default(),
+            ScriptedPixelPolicy::default(),
+        )
+        .unwrap()
+    };
+    let mut a = make();
+    let one =
+        serde_json::to_string(&a.handle_line(&states_request("p", 100.0).to_string())).unwrap();
+    assert!(one.contains("\"chunk\""), "{one}");
+    // The batch form answers each session as it would be answered alone.
+    let mut b = make();
+    let batch =
+        serde_json::json!({"batch": [states_request("p", 100.0), states_request("q", 150.0)]});
+    let Response::Batch { batch: got } = b.handle_line(&batch.to_string()) else {
+        panic!("not a batch answer")
+    };
+    let alone = make().handle_line(&states_request("q", 150.0).to_string());
+    assert_eq!(serde_json::to_string(&got[0]).unwrap(), one);
+    assert_eq!(
+        serde_json::to_string(&got[1]).unwrap(),
+        serde_json::to_string(&alone).unwrap()
+    );
+    // Keypoints sent to a pixel policy, and states that are no window, are refused by name.
+    let mut c = make();
+    let err = |srv: &mut Server<ScriptedPixelPolicy>, line: String| {
+        serde_json::to_string(&srv.handle_line(&line)).unwrap()
+    };
+    assert!(err(&mut c, obs_line("p", false)).contains("send \\\"states\\\""));
+    for bad in [
+        serde_json::json!({"states": vec![vec![1.0; 5]; 4]}),
+        serde_json::json!({"states": vec![vec![1.0; 4]; 5]}),
+        serde_json::json!({"states": vec![vec![1e9; 5]; 5]}),
+        serde_json::json!({"session": "p"}),
+    ] {
+        let e = err(&mut c, bad.to_string());
+        assert!(e.contains("states must be 5 simulator states"), "{e}");
+    }
+    // A keypoint policy refuses states.
+    let e = serde_json::to_string(&server().handle_line(&states_request("p", 1.0).to_string()))
+        .unwrap();
+    assert!(e.contains("send \\\"obs\\\""), "{e}");
 }
