@@ -164,6 +164,19 @@ mod seeds {
         put("serve", "sessions", text.as_bytes());
         text.push_str("not json\n\n{\"obs\": [[1.0]]}\r\n{\"batch\": []}\n");
         put("serve", "mixed", text.as_bytes());
+        // A pixel policy's requests: simulator states (the harness serves every input to both kinds).
+        let states: Vec<[f64; 5]> = (0..5)
+            .map(|t| [100.0 + t as f64, 200.0, 300.0, 310.0, 0.5])
+            .collect();
+        let lines = [
+            serde_json::json!({"session": "a", "states": states}),
+            serde_json::json!({"session": "a", "states": states, "mode": "samples"}),
+            serde_json::json!({"batch": [{"session": "b", "states": states}, {"session": "c", "states": states, "reset": true}]}),
+            serde_json::json!({"session": "a", "states": states, "obs": [obs(0)]}),
+            serde_json::json!({"states": vec![[1e5; 5]; 5]}),
+        ];
+        let text: String = lines.iter().map(|l| format!("{l}\n")).collect();
+        put("serve", "states", text.as_bytes());
     }
 
     pub fn requests(put: Put<'_>) {

@@ -118,3 +118,37 @@ fn a_pixel_policy_refuses_keypoint_windows() {
         .to_string();
     assert!(e.contains("policy"), "{e}");
 }
+
+#[test]
+fn the_pixel_server_renders_whatever_states_it_accepts() {
+    use eval::rollouts::serve::{ServeLimits, ServeParams, Server};
+    let params = ServeParams {
+        config: RunConfig {
+            ah: 1,
+            noise: 0.0,
+            selector: SelectorSpec::TvBid { s: 1.0, bins: 12 },
+            temperature: None,
+        },
+        selector: bid::Params::default(),
+        n_samples: 4,
+        temperature: 1.0,
+        seed: 5,
+        limits: ServeLimits::default(),
+    };
+    let mut server = Server::new(params, policy(1), policy(2)).unwrap();
+    // The arena, its corners, and the accepted extremes (±1e4 px, an angle of 1e4 rad): the frames
+    // are rendered and the policy answers, or the request is refused; never a panic.
+    for v in [
+        [256.0, 256.0, 300.0, 300.0, 0.5],
+        [0.0, 512.0, 512.0, 0.0, -3.0],
+        [1e4, -1e4, -1e4, 1e4, 1e4],
+        [-1e4, -1e4, 1e4, 1e4, -1e4],
+    ] {
+        let line = serde_json::json!({"session": "s", "states": vec![v.to_vec(); 5]}).to_string();
+        let answer = serde_json::to_value(server.handle_line(&line)).unwrap();
+        assert!(answer.get("chunk").is_some(), "{answer}");
+    }
+    let beyond = serde_json::json!({"states": vec![vec![1e5, 0.0, 0.0, 0.0, 0.0]; 5]}).to_string();
+    let answer = serde_json::to_value(server.handle_line(&beyond)).unwrap();
+    assert!(answer.get("error").is_some(), "{answer}");
+}

@@ -1,7 +1,7 @@
 //! `policy serve` input: raw bytes on stdin through the library's whole serve loop, with sessions
 //! that live across the lines of one input, small limits so that every limit is reachable.
 
-use eval::rollouts::policy::ScriptedPolicy;
+use eval::rollouts::policy::{ChunkPolicy, ScriptedPixelPolicy, ScriptedPolicy};
 use eval::rollouts::serve::{ServeLimits, ServeParams, Server, serve_lines};
 use eval::rollouts::spec::{RunConfig, SelectorSpec};
 
@@ -13,8 +13,9 @@ pub const LIMITS: ServeLimits = ServeLimits {
     max_samples: 8,
 };
 
-/// A server of the scripted pusher with TV-BID (it needs the weak samples and keeps a history).
-pub fn scripted_server(limits: ServeLimits) -> Server<ScriptedPolicy> {
+/// A TV-BID server (it needs the weak samples and keeps a history) over `policy`: the scripted pusher,
+/// or its pixel form fed simulator states.
+fn server_of<P: ChunkPolicy>(limits: ServeLimits, policy: P) -> Server<P> {
     let params = ServeParams {
         config: RunConfig {
             ah: 2,
@@ -28,13 +29,17 @@ pub fn scripted_server(limits: ServeLimits) -> Server<ScriptedPolicy> {
         seed: 7,
         limits,
     };
-    Server::new(params, ScriptedPolicy::default(), ScriptedPolicy::default())
-        .expect("valid server settings")
+    Server::new(params, policy.clone(), policy).expect("valid server settings")
 }
 
-/// Serves `data` as stdin; checks one JSON answer line per request line and the session bound.
+/// Serves `data` as stdin to a keypoint server and to a pixel one (requests with `states`); checks one
+/// JSON answer line per request line and the session bound.
 pub fn serve(data: &[u8]) {
-    let mut server = scripted_server(LIMITS);
+    serve_with(server_of(LIMITS, ScriptedPolicy::default()), data);
+    serve_with(server_of(LIMITS, ScriptedPixelPolicy::default()), data);
+}
+
+fn serve_with<P: ChunkPolicy>(mut server: Server<P>, data: &[u8]) {
     let mut out = Vec::new();
     let summary = serve_lines(&mut server, data, &mut out, &mut |_| {}).expect("reading a slice");
     assert!(server.live_sessions() <= LIMITS.max_sessions);
