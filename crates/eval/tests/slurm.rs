@@ -227,28 +227,6 @@ fn scripts_run_the_frozen_binary_on_the_right_shards() {
     // Without --time/--partition the site's defaults apply.
     let plain = scripts::render(Job::Merge, &f, &params().check(72).unwrap()).unwrap();
     assert!(!plain.contains("--time") && !plain.contains("--partition"));
-
-    // A caller's LeRobot checkpoints travel with every command; a folder the scripts cannot name is
-    // refused.
-    let mut g = f.clone();
-    g.policy = Some([
-        PathBuf::from("/ckpt/vqbet_pusht"),
-        PathBuf::from("/ckpt/early"),
-    ]);
-    for job in [Job::Shards, Job::Merge] {
-        let text = scripts::render(job, &g, &p).unwrap();
-        assert!(
-            text.contains(&format!(
-                "{common} --policy lerobot:/ckpt/vqbet_pusht --weak lerobot:/ckpt/early"
-            )),
-            "{text}"
-        );
-    }
-    g.policy = Some([
-        PathBuf::from("/ckpt/my model"),
-        PathBuf::from("/ckpt/early"),
-    ]);
-    assert!(scripts::render(Job::Shards, &g, &p).is_err());
 }
 
 #[test]

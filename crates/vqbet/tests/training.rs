@@ -202,6 +202,34 @@ fn interrupted_runs_resume_bit_identically() {
     std::fs::remove_dir_all(&parts).unwrap();
 }
 
+/// A kill between writing the loss log and writing the checkpoint (the order every save takes) leaves
+/// a log that runs ahead of the newest checkpoint: the resume drops the rows past it and recomputes
+/// them, ending with the uninterrupted run's log.
+#[test]
+fn a_log_ahead_of_its_checkpoint_resumes_to_the_same_log() {
+    let cfg = short_cfg();
+    let (full, parts) = (tmp("full-log"), tmp("parts-log"));
+    run(&cfg, &full, 2, false, &mut vqbet::train::Silent);
+    let mut o = stop_at(2, 40);
+    assert!(matches!(
+        run(&cfg, &parts, 2, false, &mut o),
+        TrainOutcome::Stopped { .. }
+    ));
+    std::fs::copy(full.join("loss.csv"), parts.join("loss.csv")).unwrap();
+    assert!(matches!(
+        run(&cfg, &parts, 2, true, &mut vqbet::train::Silent),
+        TrainOutcome::Finished { .. }
+    ));
+    for f in ["loss.csv", "strong.safetensors", "best-val.safetensors"] {
+        assert!(
+            bytes(&full.join(f)) == bytes(&parts.join(f)),
+            "{f} differs after resuming"
+        );
+    }
+    std::fs::remove_dir_all(&full).unwrap();
+    std::fs::remove_dir_all(&parts).unwrap();
+}
+
 #[test]
 fn run_folders_are_protected() {
     let cfg = short_cfg();

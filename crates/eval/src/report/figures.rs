@@ -79,13 +79,17 @@ impl LineChart {
                 msg: "no TrueType font found for chart text; set TVBID_FONT to a .ttf file".into(),
             });
         }
+        // Both files are drawn in memory and written atomically: an interrupted report never
+        // leaves a partial figure at its path.
+        let mut text = String::new();
         {
-            let root = SVGBackend::new(&svg, (720, 480)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut text, (720, 480)).into_drawing_area();
             self.draw(root).map_err(|msg| EvalError::Plot {
                 path: svg.clone(),
                 msg,
             })?;
         }
+        crate::report::document::write_atomic(&svg, text.as_bytes())?;
         let png = {
             let path = stem.with_extension("png");
             let (w, h) = (720u32, 480u32);
@@ -97,12 +101,20 @@ impl LineChart {
                     msg,
                 })?;
             }
-            image::save_buffer(&path, &buf, w, h, image::ExtendedColorType::Rgb8).map_err(|e| {
-                EvalError::Plot {
-                    path: path.clone(),
-                    msg: e.to_string(),
-                }
+            let mut bytes = std::io::Cursor::new(Vec::new());
+            image::write_buffer_with_format(
+                &mut bytes,
+                &buf,
+                w,
+                h,
+                image::ExtendedColorType::Rgb8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| EvalError::Plot {
+                path: path.clone(),
+                msg: e.to_string(),
             })?;
+            crate::report::document::write_atomic(&path, bytes.get_ref())?;
             path
         };
         Ok(Rendered { svg, png })

@@ -159,8 +159,10 @@ impl Ctx<'_> {
         state: &TrainState,
     ) -> Result<PathBuf> {
         let path = self.rd.periodic(state.phase, state.step);
-        checkpoint::save(&path, model, Some(state), &[])?;
+        // The log first: a resume keeps the rows up to its checkpoint's step, so a log written after
+        // the checkpoint and lost to a kill would leave a gap no rerun fills.
         self.rd.write_log(&self.rows)?;
+        checkpoint::save(&path, model, Some(state), &[])?;
         self.rd.prune(self.cfg.phase2.keep_checkpoints)?;
         self.observer.on_event(&TrainEvent::CheckpointSaved {
             path: &path,
@@ -296,8 +298,8 @@ pub fn train(
             if let PhaseEnd::Stopped(p) = phase1::run(&mut ctx, &mut model, p1_state)? {
                 return Ok(TrainOutcome::Stopped { checkpoint: p });
             }
-            checkpoint::save(&rd.rvq(), &model, None, &[("role", "rvq".into())])?;
             ctx.rd.write_log(&ctx.rows)?;
+            checkpoint::save(&rd.rvq(), &model, None, &[("role", "rvq".into())])?;
             ctx.observer.on_event(&TrainEvent::CheckpointSaved {
                 path: &rd.rvq(),
                 kind: CheckpointKind::Rvq,
@@ -306,6 +308,7 @@ pub fn train(
         match phase2::run(&mut ctx, &mut model, p2_state)? {
             PhaseEnd::Stopped(p) => Ok(TrainOutcome::Stopped { checkpoint: p }),
             PhaseEnd::Done => {
+                ctx.rd.write_log(&ctx.rows)?;
                 checkpoint::save(
                     &rd.strong(),
                     &model,
@@ -315,7 +318,6 @@ pub fn train(
                         ("phase2_step", cfg.phase2.steps.to_string()),
                     ],
                 )?;
-                ctx.rd.write_log(&ctx.rows)?;
                 ctx.observer.on_event(&TrainEvent::CheckpointSaved {
                     path: &rd.strong(),
                     kind: CheckpointKind::Strong,

@@ -1,6 +1,13 @@
-//! The built-in presets: `quick` (the default), `paper`, `paper-fast-expert` and `smoke`. The same configurations are
+//! The built-in presets: `quick` (the default), `paper`, `quick-fast-expert`, `paper-fast-expert` and
+//! `smoke`. The same configurations are
 //! files in the repository's `configs/` folder (a test keeps them equal), so a variant is a copied and
 //! edited file run with `--config`.
+//!
+//! `quick` and `paper` train the regime the diversity screen chose on tuning start states
+//! (docs/regime.md, "The rule"): DART 12 px demonstrations with failures replaced, offsets trained at
+//! the ground-truth codes for half the rows. `quick-fast-expert` and `paper-fast-expert` are `quick`
+//! and `paper` before the screen (the fast expert's demonstrations, offsets at sampled codes), so their
+//! cached artifacts stay valid; each new preset's report shows the old regime beside its own.
 
 use crate::error::{EvalError, Result};
 use crate::protocol::claims::PAPER_TV_BID;
@@ -13,7 +20,13 @@ use crate::rollouts::rollout::RolloutParams;
 use crate::rollouts::spec::SelectorSpec;
 
 /// The presets' names, the default first.
-pub const PRESETS: [&str; 4] = ["quick", "paper", "paper-fast-expert", "smoke"];
+pub const PRESETS: [&str; 5] = [
+    "quick",
+    "paper",
+    "quick-fast-expert",
+    "paper-fast-expert",
+    "smoke",
+];
 
 /// Training steps (phase 1, phase 2) of `quick`: the `cpu` recipe's full phase 1 (the codebook; ≈ 1 min,
 /// and fewer steps cost closed-loop success: 1000 steps gave 16 % vanilla) and a shorter phase 2 (its
@@ -29,6 +42,7 @@ impl ReproduceConfig {
         match name {
             "quick" => Ok(quick()),
             "paper" => Ok(paper()),
+            "quick-fast-expert" => Ok(quick_fast_expert()),
             "paper-fast-expert" => Ok(paper_fast_expert()),
             "smoke" => Ok(smoke()),
             other => Err(EvalError::invalid(
@@ -49,6 +63,39 @@ fn demo_expert() -> pusht_sim::expert::ExpertParams {
         exec_noise: 4.0,
         ..Default::default()
     }
+}
+
+/// The fast expert's demonstrations (DART 4 px, failures kept): `paper-fast-expert` and `smoke`.
+fn fast_expert_demos(episodes: usize) -> DemosSpec {
+    DemosSpec {
+        episodes,
+        seed_start: 0,
+        solved: false,
+        expert: demo_expert(),
+    }
+}
+
+/// The chosen regime's demonstrations: DART 12 px of execution noise (recorded actions stay clean),
+/// failed demonstrations replaced (`dart12` in docs/regime.md).
+fn regime_demos(episodes: usize) -> DemosSpec {
+    DemosSpec {
+        episodes,
+        seed_start: 0,
+        solved: true,
+        expert: pusht_sim::expert::ExpertParams {
+            exec_noise: 12.0,
+            ..Default::default()
+        },
+    }
+}
+
+/// The chosen regime's training: half the rows read their offsets at the ground-truth codes
+/// (`dart12-mix50`: the samples spread 7.5 px instead of 2.3, vanilla 72 % at AH 1 η 0 on the
+/// tuning states instead of 44 %).
+fn regime_train(mut train: vqbet::Params) -> vqbet::Params {
+    train.loss.offset_codes = vqbet::OffsetCodes::Mixed;
+    train.loss.gt_fraction = 0.5;
+    train
 }
 
 /// Table 1's fixed rows: the baselines, the paper's fixed TV-BID, and the two baselines the paper
@@ -76,13 +123,8 @@ fn quick() -> ReproduceConfig {
     protocol.test.episodes = 100;
     ReproduceConfig {
         preset: "quick".into(),
-        demos: DemosSpec {
-            episodes: 200,
-            seed_start: 0,
-            solved: false,
-            expert: demo_expert(),
-        },
-        train,
+        demos: regime_demos(200),
+        train: regime_train(train),
         protocol,
         eval: EvalSpec {
             block: 10,
@@ -114,7 +156,7 @@ fn quick() -> ReproduceConfig {
             paired_bootstrap: 5000,
             gifs: 2,
             meaningful: true,
-            compare_with: None,
+            compare_with: Some("quick-fast-expert".into()),
         },
     }
 }
@@ -124,21 +166,39 @@ fn quick() -> ReproduceConfig {
 fn paper() -> ReproduceConfig {
     let mut c = quick();
     c.preset = "paper".into();
-    c.train = vqbet::Params::cpu();
+    c.train = regime_train(vqbet::Params::cpu());
     c.protocol = ProtocolParams::default();
     c.tuning = TuningSpec::paper();
     c.test.eta = ETA_AXIS.to_vec();
     c.report.bootstrap = 2000;
     c.report.paired_bootstrap = 10_000;
+    c.report.compare_with = Some("paper-fast-expert".into());
+    c
+}
+
+/// `quick` on the fast expert's demonstrations (DART 4 px, failures kept) with the offsets trained at
+/// sampled codes: `quick` of before the diversity screen (the same cache keys), and the base of the
+/// regime studies in `configs/`.
+fn quick_fast_expert() -> ReproduceConfig {
+    let mut c = quick();
+    c.preset = "quick-fast-expert".into();
+    c.demos = fast_expert_demos(200);
+    c.train = vqbet::Params::cpu();
+    (c.train.phase1.steps, c.train.phase2.steps) = QUICK_TRAIN_STEPS;
+    c.report.compare_with = None;
     c
 }
 
 /// The paper's protocol on the fast expert's demonstrations (DART 4 px, the greedy expert): strong
 /// without noise and collapsing under it, its samples within a few pixels of each other
-/// (docs/regime.md). Its demonstrations and checkpoints are `paper`'s of before the regime study.
+/// (docs/regime.md). Its demonstrations, checkpoints and results are `paper`'s of before the
+/// diversity screen (the same cache keys).
 fn paper_fast_expert() -> ReproduceConfig {
     let mut c = paper();
     c.preset = "paper-fast-expert".into();
+    c.demos = fast_expert_demos(200);
+    c.train = vqbet::Params::cpu();
+    c.report.compare_with = None;
     c
 }
 
@@ -147,7 +207,7 @@ fn paper_fast_expert() -> ReproduceConfig {
 fn smoke() -> ReproduceConfig {
     let mut c = quick();
     c.preset = "smoke".into();
-    c.demos.episodes = 6;
+    c.demos = fast_expert_demos(6);
     c.train = vqbet::Params::tiny();
     c.train.phase1.steps = 40;
     c.train.phase2.steps = 40;

@@ -145,6 +145,13 @@ fn quick_trains_the_cpu_model_for_its_own_steps() {
     let q = ReproduceConfig::preset("quick").unwrap();
     let mut cpu = vqbet::Params::cpu();
     (cpu.phase1.steps, cpu.phase2.steps) = QUICK_TRAIN_STEPS;
+    assert_eq!(
+        ReproduceConfig::preset("quick-fast-expert").unwrap().train,
+        cpu
+    );
+    // The screen's choice: the same recipe with half the offsets read at the ground-truth codes.
+    cpu.loss.offset_codes = vqbet::OffsetCodes::Mixed;
+    cpu.loss.gt_fraction = 0.5;
     assert_eq!(q.train, cpu);
     assert_eq!(q.demos.episodes, 200);
     assert!(q.protocol.test.seeds >= 3 && q.protocol.test.episodes >= 100);

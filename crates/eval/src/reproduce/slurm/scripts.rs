@@ -335,3 +335,43 @@ pub fn check_resubmission(f: &JobFolder, paths: &Paths, tasks: &[usize]) -> Resu
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::slurm::SlurmParams;
+
+    #[test]
+    fn a_callers_checkpoints_travel_with_every_command() {
+        let root = Path::new("/cluster/tvbid");
+        let cfg = ReproduceConfig::preset("smoke").unwrap().check().unwrap();
+        let mut f = JobFolder::new(&cfg.paths(root), root, 3, &cfg.preset);
+        let p = SlurmParams {
+            shards: 3,
+            tasks: None,
+            partition: None,
+            time: None,
+            cpus_per_task: 2,
+        }
+        .check(72)
+        .unwrap();
+        f.policy = Some([
+            PathBuf::from("/ckpt/vqbet_pusht"),
+            PathBuf::from("/ckpt/early"),
+        ]);
+        let flags = " --policy lerobot:/ckpt/vqbet_pusht --weak lerobot:/ckpt/early";
+        for job in [Job::Shards, Job::Merge] {
+            let text = render(job, &f, &p).unwrap();
+            assert!(
+                text.contains(&format!("--root /cluster/tvbid{flags}")),
+                "{text}"
+            );
+        }
+        // A folder the scripts cannot name is refused.
+        f.policy = Some([
+            PathBuf::from("/ckpt/my model"),
+            PathBuf::from("/ckpt/early"),
+        ]);
+        assert!(render(Job::Shards, &f, &p).is_err());
+    }
+}
