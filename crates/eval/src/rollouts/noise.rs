@@ -49,7 +49,7 @@ use crate::rollouts::rng::{EvalPurpose, keyed};
 
 /// Which noise process perturbs the executed actions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum NoiseScheme {
     /// The official bid_lerobot scheme (docs/reference/bid-official.md §8): random-sign multiplier on
     /// the chunk's own displacement, applied to the executed action and the stored prior.

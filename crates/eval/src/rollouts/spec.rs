@@ -24,7 +24,7 @@ use crate::error::{EvalError, Result};
 
 /// Which selector a run uses, with its swept hyper-parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "selector", rename_all = "kebab-case")]
+#[serde(tag = "selector", rename_all = "kebab-case", try_from = "RawSelector")]
 pub enum SelectorSpec {
     /// Vanilla: execute the first sample.
     Random,
@@ -57,6 +57,70 @@ pub enum SelectorSpec {
     TemporalEnsemble,
     /// bid_lerobot's EMA sampler (`bid::Ema`, β = 0.25). A baseline the paper omits.
     Ema,
+}
+
+/// A selector as written, every parameter optional: serde's internally tagged enums accept unknown
+/// keys beside a unit variant (`selector = "random"`), so the keys each selector takes are checked here.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSelector {
+    selector: String,
+    s: Option<f64>,
+    bins: Option<usize>,
+    window: Option<usize>,
+}
+
+impl TryFrom<RawSelector> for SelectorSpec {
+    type Error = String;
+
+    fn try_from(r: RawSelector) -> std::result::Result<Self, String> {
+        fn need<T>(v: Option<T>, selector: &str, key: &str) -> std::result::Result<T, String> {
+            v.ok_or_else(|| format!("selector = {selector:?} needs `{key}`"))
+        }
+        let sel = r.selector.as_str();
+        let (spec, takes): (SelectorSpec, &[&str]) = match r.selector.as_str() {
+            "random" => (Self::Random, &[]),
+            "coherence" => (Self::Coherence, &[]),
+            "contrast" => (Self::Contrast, &[]),
+            "bid" => (Self::Bid, &[]),
+            "bid-reference" => (Self::BidReference, &[]),
+            "temporal-ensemble" => (Self::TemporalEnsemble, &[]),
+            "ema" => (Self::Ema, &[]),
+            "tv-bid" => (
+                Self::TvBid {
+                    s: need(r.s, sel, "s")?,
+                    bins: need(r.bins, sel, "bins")?,
+                },
+                &["s", "bins"],
+            ),
+            "sw-bid" => (
+                Self::SwBid {
+                    s: need(r.s, sel, "s")?,
+                    bins: need(r.bins, sel, "bins")?,
+                    window: need(r.window, sel, "window")?,
+                },
+                &["s", "bins", "window"],
+            ),
+            other => {
+                return Err(format!(
+                    "unknown selector {other:?}: expected random, coherence, contrast, bid, \
+                     bid-reference, tv-bid, sw-bid, temporal-ensemble or ema"
+                ));
+            }
+        };
+        let given = [
+            ("s", r.s.is_some()),
+            ("bins", r.bins.is_some()),
+            ("window", r.window.is_some()),
+        ];
+        match given.iter().find(|(k, set)| *set && !takes.contains(k)) {
+            Some((k, _)) => Err(format!(
+                "`{k}` is not a parameter of selector = {:?}",
+                r.selector
+            )),
+            None => Ok(spec),
+        }
+    }
 }
 
 impl SelectorSpec {
@@ -264,6 +328,37 @@ impl Shard {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn selectors_refuse_parameters_they_do_not_take() {
+        let parse = |t: &str| serde_json::from_str::<SelectorSpec>(t).map_err(|e| e.to_string());
+        for spec in [
+            SelectorSpec::Random,
+            SelectorSpec::BidReference,
+            SelectorSpec::TvBid { s: 3.0, bins: 8 },
+            SelectorSpec::SwBid {
+                s: 1.0,
+                bins: 12,
+                window: 4,
+            },
+            SelectorSpec::Ema,
+        ] {
+            assert_eq!(parse(&serde_json::to_string(&spec).unwrap()).unwrap(), spec);
+        }
+        for (text, named) in [
+            (r#"{"selector": "random", "bnis": 12}"#, "bnis"),
+            (r#"{"selector": "random", "bins": 12}"#, "bins"),
+            (
+                r#"{"selector": "tv-bid", "s": 1.0, "bins": 12, "window": 2}"#,
+                "window",
+            ),
+            (r#"{"selector": "tv-bid", "s": 1.0}"#, "bins"),
+            (r#"{"selector": "tvbid"}"#, "tvbid"),
+        ] {
+            let e = parse(text).unwrap_err();
+            assert!(e.contains(named), "{text}: {e}");
+        }
+    }
     use std::collections::BTreeSet;
 
     fn configs() -> Vec<RunConfig> {

@@ -178,3 +178,24 @@ fn rollouts_start_from_the_stage_start_states() {
     v.seed = 9;
     assert!(c.run_for(Stage::Test, &v).is_err());
 }
+
+/// A misspelt key is an error in every section of the file, nested ones and the first of each array
+/// of tables included (`[eval.rollout]`, its noise, `[demos.expert.env]` and the execution-noise
+/// schedule once ignored one silently, so a typo ran the default).
+#[test]
+fn a_typo_in_any_section_is_an_error_naming_it() {
+    let text = ReproduceConfig::preset("quick").unwrap().to_toml();
+    let sections: Vec<&str> = text.lines().filter(|l| l.starts_with('[')).collect();
+    assert!(sections.len() > 15, "{sections:?}");
+    for section in sections {
+        let edited = text.replacen(
+            &format!("{section}\n"),
+            &format!("{section}\nzz_typo = 1\n"),
+            1,
+        );
+        let err = ReproduceConfig::from_toml_str(&edited)
+            .err()
+            .unwrap_or_else(|| panic!("a typo in {section} was accepted"));
+        assert!(err.to_string().contains("zz_typo"), "{section}: {err}");
+    }
+}
