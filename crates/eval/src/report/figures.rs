@@ -89,7 +89,7 @@ impl LineChart {
                 msg,
             })?;
         }
-        crate::report::document::write_atomic(&svg, text.as_bytes())?;
+        vqbet::files::write_atomic(&svg, text.as_bytes()).map_err(|e| EvalError::io(&svg, e))?;
         let png = {
             let path = stem.with_extension("png");
             let (w, h) = (720u32, 480u32);
@@ -114,7 +114,8 @@ impl LineChart {
                 path: path.clone(),
                 msg: e.to_string(),
             })?;
-            crate::report::document::write_atomic(&path, bytes.get_ref())?;
+            vqbet::files::write_atomic(&path, bytes.get_ref())
+                .map_err(|e| EvalError::io(&path, e))?;
             path
         };
         Ok(Rendered { svg, png })

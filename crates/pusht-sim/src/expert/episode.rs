@@ -10,8 +10,9 @@
 //! [`ResetOrder::Exact`], so that replaying the recorded actions from the recorded first state
 //! reproduces the episode bit for bit.
 
-use super::params::{NoiseSchedule, ValidExpertParams};
+use super::params::ValidExpertParams;
 use super::planner::{Cursor, Planner, quantize};
+use super::schedule::NoiseSchedule;
 use super::shape::{Frame, exit_direction};
 use super::style::{Style, std_normal};
 use super::vec2::{axpy, dist, norm, sub, unit};

@@ -82,6 +82,7 @@ mod params;
 mod planner;
 mod replay;
 mod route;
+mod schedule;
 mod shape;
 mod stats;
 mod style;
@@ -92,9 +93,10 @@ pub use episode::{Demo, Expert};
 pub use generate::generate;
 #[cfg(feature = "zarr")]
 pub use generate::to_dataset;
-pub use params::{ExpertOverrides, ExpertParams, NoiseSchedule, ValidExpertParams};
+pub use params::{ExpertOverrides, ExpertParams, ValidExpertParams};
 pub use planner::pose_cost;
 #[cfg(feature = "zarr")]
 pub use replay::replay_dataset;
 pub use replay::{EpisodeReplay, ReplayReport, replay_episode};
+pub use schedule::NoiseSchedule;
 pub use stats::{DemoSummary, MOVING_EPS, Quantiles, REVERSAL, SHARP_TURN, Smoothness, smoothness};
