@@ -42,7 +42,7 @@ fn the_screen_chose_what_quick_trains() {
     let chosen = study
         .entries
         .iter()
-        .find(|e| e.name == "dart12-mix50")
+        .find(|e| e.name == "dart12-gt")
         .expect("the screen has the chosen configuration");
     let root = std::path::Path::new("r");
     let quick = ReproduceConfig::preset("quick").unwrap().check().unwrap();

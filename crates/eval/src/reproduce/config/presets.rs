@@ -5,7 +5,7 @@
 //!
 //! `quick` and `paper` train the regime the diversity screen chose on tuning start states
 //! (docs/regime.md, "The rule"): DART 12 px demonstrations with failures replaced, offsets trained at
-//! the ground-truth codes for half the rows. `quick-fast-expert` and `paper-fast-expert` are `quick`
+//! the ground-truth codes. `quick-fast-expert` and `paper-fast-expert` are `quick`
 //! and `paper` before the screen (the fast expert's demonstrations, offsets at sampled codes), so their
 //! cached artifacts stay valid; each new preset's report shows the old regime beside its own.
 
@@ -89,12 +89,10 @@ fn regime_demos(episodes: usize) -> DemosSpec {
     }
 }
 
-/// The chosen regime's training: half the rows read their offsets at the ground-truth codes
-/// (`dart12-mix50`: the samples spread 7.5 px instead of 2.3, vanilla 72 % at AH 1 η 0 on the
-/// tuning states instead of 44 %).
+/// The chosen regime's training: the offsets read at the ground-truth codes (`dart12-gt`: the samples
+/// spread 22.5 px instead of 2.3, 3 of the rule's 5 targets on the tuning states).
 fn regime_train(mut train: vqbet::Params) -> vqbet::Params {
-    train.loss.offset_codes = vqbet::OffsetCodes::Mixed;
-    train.loss.gt_fraction = 0.5;
+    train.loss.offset_codes = vqbet::OffsetCodes::GroundTruth;
     train
 }
 

@@ -149,9 +149,8 @@ fn quick_trains_the_cpu_model_for_its_own_steps() {
         ReproduceConfig::preset("quick-fast-expert").unwrap().train,
         cpu
     );
-    // The screen's choice: the same recipe with half the offsets read at the ground-truth codes.
-    cpu.loss.offset_codes = vqbet::OffsetCodes::Mixed;
-    cpu.loss.gt_fraction = 0.5;
+    // The screen's choice: the same recipe with the offsets read at the ground-truth codes.
+    cpu.loss.offset_codes = vqbet::OffsetCodes::GroundTruth;
     assert_eq!(q.train, cpu);
     assert_eq!(q.demos.episodes, 200);
     assert!(q.protocol.test.seeds >= 3 && q.protocol.test.episodes >= 100);
