@@ -82,7 +82,7 @@ fn malformed(d: &mut Dice) -> Vec<u8> {
         3 => b"{\"batch\": [{\"obs\": []}]}".to_vec(),
         4 => format!(
             "{{\"batch\": [{}]}}",
-            vec!["{}"; LIMITS.max_batch + 1].join(",")
+            ["{}"; LIMITS.max_batch + 1].join(",")
         )
         .into_bytes(),
         _ => b"[1, 2, \"three\"".to_vec(),

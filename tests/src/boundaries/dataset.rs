@@ -29,10 +29,10 @@ pub fn dataset(data: &[u8]) {
             continue;
         };
         let path = root.join(rel);
-        if let Some(parent) = path.parent() {
-            if std::fs::create_dir_all(parent).is_err() {
-                continue;
-            }
+        if let Some(parent) = path.parent()
+            && std::fs::create_dir_all(parent).is_err()
+        {
+            continue;
         }
         let _ = std::fs::write(&path, bytes);
     }

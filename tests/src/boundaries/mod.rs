@@ -28,8 +28,11 @@ pub use serve::serve;
 pub use sim::{bid_score, sim_rollout};
 pub use store::store;
 
+/// A harness: takes any bytes, panics only on a bug.
+pub type Harness = fn(&[u8]);
+
 /// Every fuzz target by name (the names of `fuzz/fuzz_targets/*.rs` and the corpus folders).
-pub const TARGETS: [(&str, fn(&[u8])); 7] = [
+pub const TARGETS: [(&str, Harness); 7] = [
     ("config", config),
     ("store", store),
     ("serve", serve),

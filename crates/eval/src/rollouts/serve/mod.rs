@@ -556,7 +556,12 @@ fn check_states(states: Option<&[Vec<f64>]>) -> Result<[[f64; 5]; OBS_WINDOW]> {
         ))
     };
     let states = states.ok_or_else(bad)?;
-    if states.len() != OBS_WINDOW || states.iter().flatten().any(|v| !(v.abs() <= STATE_BOUND)) {
+    if states.len() != OBS_WINDOW
+        || states
+            .iter()
+            .flatten()
+            .any(|v| v.is_nan() || v.abs() > STATE_BOUND)
+    {
         return Err(bad());
     }
     let mut out = [[0.0; 5]; OBS_WINDOW];
