@@ -4,12 +4,8 @@
 /// Where the execution noise applies; the draws come from the
 /// episode's noise stream, so a schedule depends only on (parameters, seed).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(
-    tag = "kind",
-    rename_all = "snake_case",
-    deny_unknown_fields,
-    try_from = "RawSchedule"
-)]
+// Serialised tagged; parsed through `RawSchedule`, which refuses unknown keys.
+#[serde(tag = "kind", rename_all = "snake_case", try_from = "RawSchedule")]
 pub enum NoiseSchedule {
     /// Every step of every episode.
     #[default]
