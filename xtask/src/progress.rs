@@ -13,36 +13,59 @@ fn in_ci() -> bool {
     std::env::var_os("CI").is_some()
 }
 
-/// The remaining time at the mean rate since the bar first moved (units already done when it started,
-/// e.g. cached ones on resume, do not count). A stage's units come in uneven bursts (lockstep batches
-/// finish together, the first ones wait for every thread to warm up), so indicatif's estimate from the
-/// recent steps swings by ×10; the mean over the stage settles within a few units.
-fn mean_rate_eta() -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
-    let start: Arc<Mutex<Option<(Instant, u64)>>> = Arc::default();
+/// When and where a bar first moved: units already done then (e.g. cached ones on resume) do not
+/// count towards its rate.
+type Start = Arc<Mutex<Option<(Instant, u64)>>>;
+
+/// Units done since the bar first moved, units left and the seconds since.
+fn progress_since(start: &Start, state: &ProgressState) -> (u64, u64, f64) {
+    let mut s = start.lock().unwrap_or_else(|e| e.into_inner());
+    let (t0, p0) = *s.get_or_insert((Instant::now(), state.pos()));
+    (
+        state.pos().saturating_sub(p0),
+        state.len().unwrap_or(0).saturating_sub(state.pos()),
+        t0.elapsed().as_secs_f64(),
+    )
+}
+
+/// The stage's mean rate since `start`. A stage's units come in uneven bursts (lockstep batches
+/// finish together, the first ones wait for every thread to warm up), so indicatif's rate and
+/// estimate from the recent steps swing by x10; the mean over the stage settles within a few units.
+/// Rate and ETA share one start, so they always agree.
+fn mean_rate(
+    start: Start,
+) -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
     move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
-        let mut s = start.lock().unwrap_or_else(|e| e.into_inner());
-        let (t0, p0) = *s.get_or_insert((Instant::now(), state.pos()));
-        let (done, left) = (
-            state.pos().saturating_sub(p0),
-            state.len().unwrap_or(0).saturating_sub(state.pos()),
-        );
-        let secs = t0.elapsed().as_secs_f64();
-        if left == 0 {
-            let _ = write!(w, "0s");
-        } else if done == 0 || secs < 1.0 {
-            let _ = write!(w, "?");
-        } else {
-            let eta = secs / done as f64 * left as f64;
-            let _ = match eta as u64 {
-                e if e >= 3600 => write!(w, "{}h{:02}m", e / 3600, e % 3600 / 60),
-                e if e >= 60 => write!(w, "{}m", e.div_ceil(60)),
-                e => write!(w, "{e}s"),
-            };
-        }
+        let (done, _, secs) = progress_since(&start, state);
+        let _ = match done as f64 / secs {
+            _ if done == 0 || secs < 1.0 => write!(w, "?/s"),
+            r if r >= 10.0 => write!(w, "{r:.0}/s"),
+            r => write!(w, "{r:.2}/s"),
+        };
     }
 }
 
-/// A progress bar of `len` steps with a message, ETA (at the stage's mean rate) and rate.
+/// The remaining time at [`mean_rate`].
+fn mean_eta(
+    start: Start,
+) -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
+    move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
+        let (done, left, secs) = progress_since(&start, state);
+        let _ = if left == 0 {
+            write!(w, "0s")
+        } else if done == 0 || secs < 1.0 {
+            write!(w, "?")
+        } else {
+            match (secs / done as f64 * left as f64) as u64 {
+                e if e >= 3600 => write!(w, "{}h{:02}m", e / 3600, e % 3600 / 60),
+                e if e >= 60 => write!(w, "{}m", e.div_ceil(60)),
+                e => write!(w, "{e}s"),
+            }
+        };
+    }
+}
+
+/// A progress bar of `len` steps with a message, the stage's mean rate and the ETA at it.
 pub fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = if in_ci() {
         ProgressBar::hidden()
@@ -54,12 +77,14 @@ pub fn bar(len: u64, what: &str) -> ProgressBar {
             ProgressDrawTarget::term_like(Box::new(LogLines::default())),
         )
     };
+    let start = Start::default();
     pb.set_style(
         ProgressStyle::with_template(
-            "{prefix:>12} [{bar:30}] {pos}/{len} {per_sec} ETA {mean_eta} {msg}",
+            "{prefix:>12} [{bar:30}] {pos}/{len} {mean_rate} ETA {mean_eta} {msg}",
         )
         .expect("static template")
-        .with_key("mean_eta", mean_rate_eta())
+        .with_key("mean_rate", mean_rate(start.clone()))
+        .with_key("mean_eta", mean_eta(start))
         .progress_chars("=> "),
     );
     pb.set_prefix(what.to_string());

@@ -4,8 +4,13 @@
 //! `linear_rows` computes every output as one fused multiply-add chain (bias first, inputs in
 //! ascending order) whatever the row count and SIMD level. Splitting a product into blocks of rows
 //! and panels of output columns therefore changes which thread computes an output, never how: the
-//! result is bit-identical for any thread count. The weights are stored as column panels of
-//! [`PANEL`] columns (`din x width`, row-major), the layout the kernel reads.
+//! result is bit-identical for any thread count. The weights are stored as column panels
+//! (`din x width`, row-major) as wide as the kernel's register block ([`panel_width`]: 16 columns
+//! with AVX2, 64 with AVX-512), so the kernel reads each panel front to back; and a product runs in
+//! blocks of [`KC`] inputs, each continuing the chains of the last
+//! ([`vqbet::rowkernel::linear_rows_continue`], the same bits), so the slice of a panel that every
+//! row block reads stays in L1. At one decision most weights are read once, from memory: reading
+//! them in order, once, is most of the speed.
 //!
 //! ```
 //! use lerobot_vqbet::dense::Dense;
@@ -17,12 +22,22 @@
 //! ```
 
 use rayon::prelude::*;
-use vqbet::rowkernel::linear_rows;
+use vqbet::rowkernel::linear_rows_continue;
+use vqbet::simd::Level;
 
-/// Output columns per weight panel (a multiple of every SIMD width).
-pub const PANEL: usize = 64;
 /// Rows per parallel task when a product has many rows (convolutions of the early layers).
 const ROW_BLOCK: usize = 48;
+/// Inputs per block of a product: `KC x 16` floats of a panel (8 KB with AVX2) stay in L1.
+pub const KC: usize = 128;
+
+/// Output columns per weight panel at the SIMD level in use: the kernel's widest register block
+/// (2 vectors of 8 with AVX2, 4 of 16 with AVX-512). Only speed depends on it, never a bit.
+pub fn panel_width() -> usize {
+    match vqbet::simd::current() {
+        Level::X86V4 => 64,
+        Level::X86V3 | Level::Scalar => 16,
+    }
+}
 
 /// A fully connected layer `y = x W + b` with `W` as column panels.
 #[derive(Clone, Debug)]
@@ -31,7 +46,9 @@ pub struct Dense {
     pub din: usize,
     /// Output width.
     pub dout: usize,
-    /// Panel `p`: columns `p * PANEL ..`, `din x width` row-major.
+    /// Columns per panel (the last may be narrower).
+    panel: usize,
+    /// Panel `p`: columns `p * panel ..`, `din x width` row-major.
     panels: Vec<Vec<f32>>,
     /// Bias of each panel.
     biases: Option<Vec<Vec<f32>>>,
@@ -41,11 +58,12 @@ impl Dense {
     /// From a `[din x dout]` row-major matrix (inputs along rows) and an optional bias.
     pub fn from_rows(w: &[f32], b: Option<&[f32]>, din: usize, dout: usize) -> Dense {
         assert_eq!(w.len(), din * dout, "Dense: weight is not {din}x{dout}");
+        let panel = panel_width();
         let mut panels = Vec::new();
         let mut biases = Vec::new();
         let mut c0 = 0;
         while c0 < dout {
-            let width = PANEL.min(dout - c0);
+            let width = panel.min(dout - c0);
             let mut p = Vec::with_capacity(din * width);
             for k in 0..din {
                 p.extend_from_slice(&w[k * dout + c0..k * dout + c0 + width]);
@@ -59,6 +77,7 @@ impl Dense {
         Dense {
             din,
             dout,
+            panel,
             panels,
             biases: b.map(|_| biases),
         }
@@ -94,21 +113,31 @@ impl Dense {
         let tasks: Vec<(usize, usize)> = (0..blocks)
             .flat_map(|r| (0..self.panels.len()).map(move |p| (r, p)))
             .collect();
+        let din = self.din;
         let run = |&(r, p): &(usize, usize)| {
             let r0 = r * ROW_BLOCK;
             let n = ROW_BLOCK.min(rows - r0);
-            let width = self.panels[p].len() / self.din;
-            let mut out = vec![0.0; n * width];
-            let b = self.biases.as_ref().map(|b| b[p].as_slice());
-            linear_rows(
-                &x[r0 * self.din..(r0 + n) * self.din],
-                &self.panels[p],
-                b,
-                &mut out,
-                n,
-                self.din,
-                width,
-            );
+            let panel = &self.panels[p];
+            let width = panel.len() / din;
+            // Every chain starts at its bias (or zero), then continues block by block.
+            let mut out = match &self.biases {
+                Some(b) => b[p].repeat(n),
+                None => vec![0.0; n * width],
+            };
+            let mut k0 = 0;
+            while k0 < din {
+                let kl = KC.min(din - k0);
+                linear_rows_continue(
+                    &x[r0 * din + k0..],
+                    din,
+                    &panel[k0 * width..(k0 + kl) * width],
+                    &mut out,
+                    n,
+                    kl,
+                    width,
+                );
+                k0 += kl;
+            }
             out
         };
         // One task runs here; several go to rayon (results do not depend on who computes them).
@@ -120,7 +149,7 @@ impl Dense {
         for (&(r, p), out) in tasks.iter().zip(&outs) {
             let r0 = r * ROW_BLOCK;
             let width = self.panels[p].len() / self.din;
-            let c0 = p * PANEL;
+            let c0 = p * self.panel;
             for (i, row) in out.chunks_exact(width).enumerate() {
                 y[(r0 + i) * self.dout + c0..(r0 + i) * self.dout + c0 + width]
                     .copy_from_slice(row);
@@ -136,22 +165,28 @@ mod tests {
 
     #[test]
     fn panels_and_row_blocks_give_the_kernels_bits() {
-        let (rows, din, dout) = (101, 37, 150);
-        let x: Vec<f32> = (0..rows * din)
-            .map(|i| ((i * 7919) % 113) as f32 / 57.0 - 1.0)
-            .collect();
-        let w: Vec<f32> = (0..din * dout)
-            .map(|i| ((i * 104729) % 97) as f32 / 49.0 - 1.0)
-            .collect();
-        let b: Vec<f32> = (0..dout).map(|i| i as f32 / 10.0).collect();
-        let mut want = vec![0.0; rows * dout];
-        linear_rows_reference(&x, &w, Some(&b), &mut want, rows, din, dout);
-        let d = Dense::from_rows(&w, Some(&b), din, dout);
-        let mut y = vec![0.0; rows * dout];
-        d.forward(&x, rows, &mut y);
-        assert_eq!(
-            y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            want.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        );
+        // Inputs within one block and across several (a tail block included), with and without bias.
+        for (rows, din, dout) in [(101, 37, 150), (15, 2 * KC + 44, 40), (1, KC, 7)] {
+            let x: Vec<f32> = (0..rows * din)
+                .map(|i| ((i * 7919) % 113) as f32 / 57.0 - 1.0)
+                .collect();
+            let w: Vec<f32> = (0..din * dout)
+                .map(|i| ((i * 104729) % 97) as f32 / 49.0 - 1.0)
+                .collect();
+            let b: Vec<f32> = (0..dout).map(|i| i as f32 / 10.0).collect();
+            for bias in [Some(&b[..]), None] {
+                let mut want = vec![0.0; rows * dout];
+                linear_rows_reference(&x, &w, bias, &mut want, rows, din, dout);
+                let d = Dense::from_rows(&w, bias, din, dout);
+                let mut y = vec![f32::NAN; rows * dout];
+                d.forward(&x, rows, &mut y);
+                assert_eq!(
+                    y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "{rows} x {din} x {dout}, bias {}",
+                    bias.is_some()
+                );
+            }
+        }
     }
 }

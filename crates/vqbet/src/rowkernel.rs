@@ -41,8 +41,61 @@ pub fn linear_rows(
     }
     crate::simd::arch().dispatch(Op {
         x,
+        x_stride: din,
         w,
-        b,
+        init: Init::Bias(b),
+        y,
+        rows,
+        din,
+        dout,
+    });
+}
+
+/// Continues each output's chain over `din` more inputs: `y[r, j] = fma(x[r, din-1], W[din-1, j],
+/// ... fma(x[r, 0], W[0, j], y[r, j]))`, reading row `r`'s inputs at `x[r * x_stride ..][..din]`.
+///
+/// A product split into blocks of inputs, each continuing from the last (the first starting from
+/// the bias), gives the bits of one [`linear_rows`] call: an `f32` stored between blocks is the
+/// chain's value exactly. Blocking the inputs keeps a slice of `W` in L1 while every row block
+/// reads it, which matters when `W` streams from memory.
+#[track_caller]
+pub fn linear_rows_continue(
+    x: &[f32],
+    x_stride: usize,
+    w: &[f32],
+    y: &mut [f32],
+    rows: usize,
+    din: usize,
+    dout: usize,
+) {
+    assert!(
+        x_stride >= din,
+        "linear_rows_continue: stride {x_stride} < {din}"
+    );
+    if rows > 0 {
+        assert!(
+            x.len() >= (rows - 1) * x_stride + din,
+            "linear_rows_continue: x holds fewer than {rows} rows of stride {x_stride}"
+        );
+    }
+    assert_eq!(
+        w.len(),
+        din * dout,
+        "linear_rows_continue: w is not {din}x{dout}"
+    );
+    assert_eq!(
+        y.len(),
+        rows * dout,
+        "linear_rows_continue: y is not {rows}x{dout}"
+    );
+    if rows == 0 || dout == 0 {
+        return;
+    }
+    crate::simd::arch().dispatch(Op {
+        x,
+        x_stride,
+        w,
+        init: Init::Output,
         y,
         rows,
         din,
@@ -71,10 +124,20 @@ pub fn linear_rows_reference(
     }
 }
 
+/// Where each chain starts.
+#[derive(Clone, Copy)]
+enum Init<'a> {
+    /// At the bias (zero without one).
+    Bias(Option<&'a [f32]>),
+    /// At the value already in `y`.
+    Output,
+}
+
 struct Op<'a> {
     x: &'a [f32],
+    x_stride: usize,
     w: &'a [f32],
-    b: Option<&'a [f32]>,
+    init: Init<'a>,
     y: &'a mut [f32],
     rows: usize,
     din: usize,
@@ -88,8 +151,9 @@ impl WithSimd for Op<'_> {
     fn with_simd<S: Simd>(self, simd: S) {
         let Op {
             x,
+            x_stride,
             w,
-            b,
+            init,
             y,
             rows,
             din,
@@ -103,13 +167,17 @@ impl WithSimd for Op<'_> {
         let mut r0 = 0;
         while r0 < rows {
             let n = ROWS.min(rows - r0);
-            let (x, y) = (&x[r0 * din..], &mut y[r0 * dout..]);
+            let (x, y) = (&x[r0 * x_stride..], &mut y[r0 * dout..]);
+            let b = match init {
+                Init::Bias(b) => Some(b),
+                Init::Output => None,
+            };
             let mut j = 0;
             if n <= 2 {
                 while j + 4 * lanes <= dout {
                     match n {
-                        2 => panel_block::<S, 2, 4>(simd, x, w, b, y, din, dout, j),
-                        _ => panel_block::<S, 1, 4>(simd, x, w, b, y, din, dout, j),
+                        2 => panel_block::<S, 2, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        _ => panel_block::<S, 1, 4>(simd, x, x_stride, w, b, y, din, dout, j),
                     }
                     j += 4 * lanes;
                 }
@@ -118,34 +186,34 @@ impl WithSimd for Op<'_> {
                 // AVX-512 has 32 registers: 6 x 4 accumulators.
                 while j + 4 * lanes <= dout {
                     match n {
-                        6 => panel_block::<S, 6, 4>(simd, x, w, b, y, din, dout, j),
-                        5 => panel_block::<S, 5, 4>(simd, x, w, b, y, din, dout, j),
-                        4 => panel_block::<S, 4, 4>(simd, x, w, b, y, din, dout, j),
-                        _ => panel_block::<S, 3, 4>(simd, x, w, b, y, din, dout, j),
+                        6 => panel_block::<S, 6, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        5 => panel_block::<S, 5, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        4 => panel_block::<S, 4, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        _ => panel_block::<S, 3, 4>(simd, x, x_stride, w, b, y, din, dout, j),
                     }
                     j += 4 * lanes;
                 }
             }
             while j + 2 * lanes <= dout {
                 match n {
-                    6 => panel_block::<S, 6, 2>(simd, x, w, b, y, din, dout, j),
-                    5 => panel_block::<S, 5, 2>(simd, x, w, b, y, din, dout, j),
-                    4 => panel_block::<S, 4, 2>(simd, x, w, b, y, din, dout, j),
-                    3 => panel_block::<S, 3, 2>(simd, x, w, b, y, din, dout, j),
-                    2 => panel_block::<S, 2, 2>(simd, x, w, b, y, din, dout, j),
-                    _ => panel_block::<S, 1, 2>(simd, x, w, b, y, din, dout, j),
+                    6 => panel_block::<S, 6, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    5 => panel_block::<S, 5, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    4 => panel_block::<S, 4, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    3 => panel_block::<S, 3, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    2 => panel_block::<S, 2, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    _ => panel_block::<S, 1, 2>(simd, x, x_stride, w, b, y, din, dout, j),
                 }
                 j += 2 * lanes;
             }
             while j < dout {
                 let width = lanes.min(dout - j);
                 match n {
-                    6 => tail_block::<S, 6>(simd, x, w, b, y, din, dout, j, width),
-                    5 => tail_block::<S, 5>(simd, x, w, b, y, din, dout, j, width),
-                    4 => tail_block::<S, 4>(simd, x, w, b, y, din, dout, j, width),
-                    3 => tail_block::<S, 3>(simd, x, w, b, y, din, dout, j, width),
-                    2 => tail_block::<S, 2>(simd, x, w, b, y, din, dout, j, width),
-                    _ => tail_block::<S, 1>(simd, x, w, b, y, din, dout, j, width),
+                    6 => tail_block::<S, 6>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    5 => tail_block::<S, 5>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    4 => tail_block::<S, 4>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    3 => tail_block::<S, 3>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    2 => tail_block::<S, 2>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    _ => tail_block::<S, 1>(simd, x, x_stride, w, b, y, din, dout, j, width),
                 }
                 j += width;
             }
@@ -159,26 +227,41 @@ impl WithSimd for Op<'_> {
 fn panel_block<S: Simd, const R: usize, const V: usize>(
     simd: S,
     x: &[f32],
+    xs: usize,
     w: &[f32],
-    b: Option<&[f32]>,
+    b: Option<Option<&[f32]>>,
     y: &mut [f32],
     din: usize,
     dout: usize,
     j: usize,
 ) {
     let lanes = S::F32_LANES;
-    let mut init = [simd.splat_f32s(0.0); V];
-    if let Some(b) = b {
-        let (v, _) = S::as_simd_f32s(&b[j..j + V * lanes]);
-        init.copy_from_slice(&v[..V]);
-    }
-    let mut acc = [init; R];
-    let x = &x[..R * din];
+    let mut acc = match b {
+        // From the bias (or zero), the same for every row.
+        Some(b) => {
+            let mut init = [simd.splat_f32s(0.0); V];
+            if let Some(b) = b {
+                let (v, _) = S::as_simd_f32s(&b[j..j + V * lanes]);
+                init.copy_from_slice(&v[..V]);
+            }
+            [init; R]
+        }
+        // From what `y` holds.
+        None => {
+            let mut acc = [[simd.splat_f32s(0.0); V]; R];
+            for (r, a) in acc.iter_mut().enumerate() {
+                let (v, _) = S::as_simd_f32s(&y[r * dout + j..r * dout + j + V * lanes]);
+                a.copy_from_slice(&v[..V]);
+            }
+            acc
+        }
+    };
+    let x = &x[..(R - 1) * xs + din];
     for k in 0..din {
         let (wv, _) = S::as_simd_f32s(&w[k * dout + j..k * dout + j + V * lanes]);
         let wv: &[S::f32s] = &wv[..V];
         for r in 0..R {
-            let xv = simd.splat_f32s(x[r * din + k]);
+            let xv = simd.splat_f32s(x[r * xs + k]);
             for v in 0..V {
                 acc[r][v] = simd.mul_add_f32s(xv, wv[v], acc[r][v]);
             }
@@ -195,23 +278,27 @@ fn panel_block<S: Simd, const R: usize, const V: usize>(
 fn tail_block<S: Simd, const R: usize>(
     simd: S,
     x: &[f32],
+    xs: usize,
     w: &[f32],
-    b: Option<&[f32]>,
+    b: Option<Option<&[f32]>>,
     y: &mut [f32],
     din: usize,
     dout: usize,
     j: usize,
     width: usize,
 ) {
-    let init = match b {
-        Some(b) => simd.partial_load_f32s(&b[j..j + width]),
-        None => simd.splat_f32s(0.0),
-    };
-    let mut acc = [init; R];
+    let mut acc = [simd.splat_f32s(0.0); R];
+    for (r, a) in acc.iter_mut().enumerate() {
+        *a = match b {
+            Some(Some(b)) => simd.partial_load_f32s(&b[j..j + width]),
+            Some(None) => simd.splat_f32s(0.0),
+            None => simd.partial_load_f32s(&y[r * dout + j..r * dout + j + width]),
+        };
+    }
     for k in 0..din {
         let wv = simd.partial_load_f32s(&w[k * dout + j..k * dout + j + width]);
         for r in 0..R {
-            let xv = simd.splat_f32s(x[r * din + k]);
+            let xv = simd.splat_f32s(x[r * xs + k]);
             acc[r] = simd.mul_add_f32s(xv, wv, acc[r]);
         }
     }
@@ -256,6 +343,40 @@ mod tests {
                         .all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(same, "din {din} dout {dout} rows {rows}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn continuing_over_blocks_of_inputs_gives_the_bits_of_one_call() {
+        // Input blocks of several sizes (a tail included), rows read at a stride wider than a block.
+        for &(rows, din, dout) in &[(15, 512, 48), (7, 37, 33), (1, 130, 16), (25, 64, 5)] {
+            let x = data(rows * din, 9);
+            let w = data(din * dout, 10);
+            let b = data(dout, 11);
+            let mut want = vec![0.0; rows * dout];
+            linear_rows_reference(&x, &w, Some(&b), &mut want, rows, din, dout);
+            for block in [1, 5, 64, din] {
+                let mut got: Vec<f32> = (0..rows).flat_map(|_| b.iter().copied()).collect();
+                let mut k0 = 0;
+                while k0 < din {
+                    let n = block.min(din - k0);
+                    linear_rows_continue(
+                        &x[k0..],
+                        din,
+                        &w[k0 * dout..(k0 + n) * dout],
+                        &mut got,
+                        rows,
+                        n,
+                        dout,
+                    );
+                    k0 += n;
+                }
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "rows {rows} din {din} dout {dout} block {block}");
             }
         }
     }
