@@ -13,19 +13,20 @@ fn in_ci() -> bool {
     std::env::var_os("CI").is_some()
 }
 
-/// When and where a bar first moved: units already done then (e.g. cached ones on resume) do not
-/// count towards its rate.
+/// When and where a bar was first drawn away from 0: units done by then (cached ones, or the
+/// steps a resumed training had, which it sets after the bar's first draw at 0) do not count
+/// towards its rate.
 type Start = Arc<Mutex<Option<(Instant, u64)>>>;
 
-/// Units done since the bar first moved, units left and the seconds since.
-fn progress_since(start: &Start, state: &ProgressState) -> (u64, u64, f64) {
+/// Units done since the start, units left and the seconds since (nothing done before the start).
+fn progress_since(start: &Start, pos: u64, len: u64) -> (u64, u64, f64) {
+    let left = len.saturating_sub(pos);
     let mut s = start.lock().unwrap_or_else(|e| e.into_inner());
-    let (t0, p0) = *s.get_or_insert((Instant::now(), state.pos()));
-    (
-        state.pos().saturating_sub(p0),
-        state.len().unwrap_or(0).saturating_sub(state.pos()),
-        t0.elapsed().as_secs_f64(),
-    )
+    if s.is_none() && pos == 0 {
+        return (0, left, 0.0);
+    }
+    let (t0, p0) = *s.get_or_insert((Instant::now(), pos));
+    (pos.saturating_sub(p0), left, t0.elapsed().as_secs_f64())
 }
 
 /// The stage's mean rate since `start`. A stage's units come in uneven bursts (lockstep batches
@@ -36,7 +37,7 @@ fn mean_rate(
     start: Start,
 ) -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
     move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
-        let (done, _, secs) = progress_since(&start, state);
+        let (done, _, secs) = progress_since(&start, state.pos(), state.len().unwrap_or(0));
         let _ = match done as f64 / secs {
             _ if done == 0 || secs < 1.0 => write!(w, "?/s"),
             r if r >= 10.0 => write!(w, "{r:.0}/s"),
@@ -50,7 +51,7 @@ fn mean_eta(
     start: Start,
 ) -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
     move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
-        let (done, left, secs) = progress_since(&start, state);
+        let (done, left, secs) = progress_since(&start, state.pos(), state.len().unwrap_or(0));
         let _ = if left == 0 {
             write!(w, "0s")
         } else if done == 0 || secs < 1.0 {
@@ -148,5 +149,20 @@ impl TermLike for LogLines {
     }
     fn flush(&self) -> std::io::Result<()> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_bar_counts_only_the_units_done_after_it_moved() {
+        // A resumed training: the bar is drawn at 0, then set to the resumed step, then steps on.
+        let start = Start::default();
+        assert_eq!(progress_since(&start, 0, 14000).0, 0);
+        assert_eq!(progress_since(&start, 3000, 14000).0, 0);
+        let (done, left, _) = progress_since(&start, 3366, 14000);
+        assert_eq!((done, left), (366, 10634));
     }
 }
