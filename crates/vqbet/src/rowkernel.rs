@@ -256,12 +256,14 @@ fn panel_block<S: Simd, const R: usize, const V: usize>(
             acc
         }
     };
-    let x = &x[..(R - 1) * xs + din];
+    // One slice of exactly `din` inputs per row: the compiler then drops the bounds checks of
+    // `xr[r][k]` (on a single slice with a stride it kept six per step, each with a stack load).
+    let xr: [&[f32]; R] = core::array::from_fn(|r| &x[r * xs..r * xs + din]);
     for k in 0..din {
         let (wv, _) = S::as_simd_f32s(&w[k * dout + j..k * dout + j + V * lanes]);
         let wv: &[S::f32s] = &wv[..V];
         for r in 0..R {
-            let xv = simd.splat_f32s(x[r * xs + k]);
+            let xv = simd.splat_f32s(xr[r][k]);
             for v in 0..V {
                 acc[r][v] = simd.mul_add_f32s(xv, wv[v], acc[r][v]);
             }
@@ -295,10 +297,11 @@ fn tail_block<S: Simd, const R: usize>(
             None => simd.partial_load_f32s(&y[r * dout + j..r * dout + j + width]),
         };
     }
+    let xr: [&[f32]; R] = core::array::from_fn(|r| &x[r * xs..r * xs + din]);
     for k in 0..din {
         let wv = simd.partial_load_f32s(&w[k * dout + j..k * dout + j + width]);
         for r in 0..R {
-            let xv = simd.splat_f32s(x[r * xs + k]);
+            let xv = simd.splat_f32s(xr[r][k]);
             acc[r] = simd.mul_add_f32s(xv, wv, acc[r]);
         }
     }
