@@ -38,10 +38,13 @@ fn mean_rate(
 ) -> impl Fn(&ProgressState, &mut dyn std::fmt::Write) + Send + Sync + Clone {
     move |state: &ProgressState, w: &mut dyn std::fmt::Write| {
         let (done, _, secs) = progress_since(&start, state.pos(), state.len().unwrap_or(0));
-        let _ = match done as f64 / secs {
-            _ if done == 0 || secs < 1.0 => write!(w, "?/s"),
-            r if r >= 10.0 => write!(w, "{r:.0}/s"),
-            r => write!(w, "{r:.2}/s"),
+        let rate = done as f64 / secs;
+        let _ = if done == 0 || secs < 1.0 {
+            write!(w, "?/s")
+        } else if rate >= 10.0 {
+            write!(w, "{rate:.0}/s")
+        } else {
+            write!(w, "{rate:.2}/s")
         };
     }
 }

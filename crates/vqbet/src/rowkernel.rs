@@ -168,16 +168,12 @@ impl WithSimd for Op<'_> {
         while r0 < rows {
             let n = ROWS.min(rows - r0);
             let (x, y) = (&x[r0 * x_stride..], &mut y[r0 * dout..]);
-            let b = match init {
-                Init::Bias(b) => Some(b),
-                Init::Output => None,
-            };
             let mut j = 0;
             if n <= 2 {
                 while j + 4 * lanes <= dout {
                     match n {
-                        2 => panel_block::<S, 2, 4>(simd, x, x_stride, w, b, y, din, dout, j),
-                        _ => panel_block::<S, 1, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        2 => panel_block::<S, 2, 4>(simd, x, x_stride, w, init, y, din, dout, j),
+                        _ => panel_block::<S, 1, 4>(simd, x, x_stride, w, init, y, din, dout, j),
                     }
                     j += 4 * lanes;
                 }
@@ -186,34 +182,34 @@ impl WithSimd for Op<'_> {
                 // AVX-512 has 32 registers: 6 x 4 accumulators.
                 while j + 4 * lanes <= dout {
                     match n {
-                        6 => panel_block::<S, 6, 4>(simd, x, x_stride, w, b, y, din, dout, j),
-                        5 => panel_block::<S, 5, 4>(simd, x, x_stride, w, b, y, din, dout, j),
-                        4 => panel_block::<S, 4, 4>(simd, x, x_stride, w, b, y, din, dout, j),
-                        _ => panel_block::<S, 3, 4>(simd, x, x_stride, w, b, y, din, dout, j),
+                        6 => panel_block::<S, 6, 4>(simd, x, x_stride, w, init, y, din, dout, j),
+                        5 => panel_block::<S, 5, 4>(simd, x, x_stride, w, init, y, din, dout, j),
+                        4 => panel_block::<S, 4, 4>(simd, x, x_stride, w, init, y, din, dout, j),
+                        _ => panel_block::<S, 3, 4>(simd, x, x_stride, w, init, y, din, dout, j),
                     }
                     j += 4 * lanes;
                 }
             }
             while j + 2 * lanes <= dout {
                 match n {
-                    6 => panel_block::<S, 6, 2>(simd, x, x_stride, w, b, y, din, dout, j),
-                    5 => panel_block::<S, 5, 2>(simd, x, x_stride, w, b, y, din, dout, j),
-                    4 => panel_block::<S, 4, 2>(simd, x, x_stride, w, b, y, din, dout, j),
-                    3 => panel_block::<S, 3, 2>(simd, x, x_stride, w, b, y, din, dout, j),
-                    2 => panel_block::<S, 2, 2>(simd, x, x_stride, w, b, y, din, dout, j),
-                    _ => panel_block::<S, 1, 2>(simd, x, x_stride, w, b, y, din, dout, j),
+                    6 => panel_block::<S, 6, 2>(simd, x, x_stride, w, init, y, din, dout, j),
+                    5 => panel_block::<S, 5, 2>(simd, x, x_stride, w, init, y, din, dout, j),
+                    4 => panel_block::<S, 4, 2>(simd, x, x_stride, w, init, y, din, dout, j),
+                    3 => panel_block::<S, 3, 2>(simd, x, x_stride, w, init, y, din, dout, j),
+                    2 => panel_block::<S, 2, 2>(simd, x, x_stride, w, init, y, din, dout, j),
+                    _ => panel_block::<S, 1, 2>(simd, x, x_stride, w, init, y, din, dout, j),
                 }
                 j += 2 * lanes;
             }
             while j < dout {
                 let width = lanes.min(dout - j);
                 match n {
-                    6 => tail_block::<S, 6>(simd, x, x_stride, w, b, y, din, dout, j, width),
-                    5 => tail_block::<S, 5>(simd, x, x_stride, w, b, y, din, dout, j, width),
-                    4 => tail_block::<S, 4>(simd, x, x_stride, w, b, y, din, dout, j, width),
-                    3 => tail_block::<S, 3>(simd, x, x_stride, w, b, y, din, dout, j, width),
-                    2 => tail_block::<S, 2>(simd, x, x_stride, w, b, y, din, dout, j, width),
-                    _ => tail_block::<S, 1>(simd, x, x_stride, w, b, y, din, dout, j, width),
+                    6 => tail_block::<S, 6>(simd, x, x_stride, w, init, y, din, dout, j, width),
+                    5 => tail_block::<S, 5>(simd, x, x_stride, w, init, y, din, dout, j, width),
+                    4 => tail_block::<S, 4>(simd, x, x_stride, w, init, y, din, dout, j, width),
+                    3 => tail_block::<S, 3>(simd, x, x_stride, w, init, y, din, dout, j, width),
+                    2 => tail_block::<S, 2>(simd, x, x_stride, w, init, y, din, dout, j, width),
+                    _ => tail_block::<S, 1>(simd, x, x_stride, w, init, y, din, dout, j, width),
                 }
                 j += width;
             }
@@ -229,25 +225,25 @@ fn panel_block<S: Simd, const R: usize, const V: usize>(
     x: &[f32],
     xs: usize,
     w: &[f32],
-    b: Option<Option<&[f32]>>,
+    init: Init<'_>,
     y: &mut [f32],
     din: usize,
     dout: usize,
     j: usize,
 ) {
     let lanes = S::F32_LANES;
-    let mut acc = match b {
+    let mut acc = match init {
         // From the bias (or zero), the same for every row.
-        Some(b) => {
-            let mut init = [simd.splat_f32s(0.0); V];
+        Init::Bias(b) => {
+            let mut start = [simd.splat_f32s(0.0); V];
             if let Some(b) = b {
                 let (v, _) = S::as_simd_f32s(&b[j..j + V * lanes]);
-                init.copy_from_slice(&v[..V]);
+                start.copy_from_slice(&v[..V]);
             }
-            [init; R]
+            [start; R]
         }
         // From what `y` holds.
-        None => {
+        Init::Output => {
             let mut acc = [[simd.splat_f32s(0.0); V]; R];
             for (r, a) in acc.iter_mut().enumerate() {
                 let (v, _) = S::as_simd_f32s(&y[r * dout + j..r * dout + j + V * lanes]);
@@ -282,7 +278,7 @@ fn tail_block<S: Simd, const R: usize>(
     x: &[f32],
     xs: usize,
     w: &[f32],
-    b: Option<Option<&[f32]>>,
+    init: Init<'_>,
     y: &mut [f32],
     din: usize,
     dout: usize,
@@ -291,10 +287,10 @@ fn tail_block<S: Simd, const R: usize>(
 ) {
     let mut acc = [simd.splat_f32s(0.0); R];
     for (r, a) in acc.iter_mut().enumerate() {
-        *a = match b {
-            Some(Some(b)) => simd.partial_load_f32s(&b[j..j + width]),
-            Some(None) => simd.splat_f32s(0.0),
-            None => simd.partial_load_f32s(&y[r * dout + j..r * dout + j + width]),
+        *a = match init {
+            Init::Bias(Some(b)) => simd.partial_load_f32s(&b[j..j + width]),
+            Init::Bias(None) => simd.splat_f32s(0.0),
+            Init::Output => simd.partial_load_f32s(&y[r * dout + j..r * dout + j + width]),
         };
     }
     let xr: [&[f32]; R] = core::array::from_fn(|r| &x[r * xs..r * xs + din]);

@@ -78,7 +78,7 @@ impl TryFrom<RawSelector> for SelectorSpec {
             v.ok_or_else(|| format!("selector = {selector:?} needs `{key}`"))
         }
         let sel = r.selector.as_str();
-        let (spec, takes): (SelectorSpec, &[&str]) = match r.selector.as_str() {
+        let (spec, takes): (SelectorSpec, &[&str]) = match sel {
             "random" => (Self::Random, &[]),
             "coherence" => (Self::Coherence, &[]),
             "contrast" => (Self::Contrast, &[]),
@@ -114,10 +114,7 @@ impl TryFrom<RawSelector> for SelectorSpec {
             ("window", r.window.is_some()),
         ];
         match given.iter().find(|(k, set)| *set && !takes.contains(k)) {
-            Some((k, _)) => Err(format!(
-                "`{k}` is not a parameter of selector = {:?}",
-                r.selector
-            )),
+            Some((k, _)) => Err(format!("`{k}` is not a parameter of selector = {sel:?}")),
             None => Ok(spec),
         }
     }
@@ -328,6 +325,7 @@ impl Shard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::BTreeSet;
 
     #[test]
     fn selectors_refuse_parameters_they_do_not_take() {
@@ -359,7 +357,6 @@ mod tests {
             assert!(e.contains(named), "{text}: {e}");
         }
     }
-    use std::collections::BTreeSet;
 
     fn configs() -> Vec<RunConfig> {
         let mut out = Vec::new();
