@@ -64,6 +64,17 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 /// Runs shard `shard` of the spec into `path` on `threads` threads; stops after `stop_after` units.
 fn run(shard: Shard, path: &std::path::Path, threads: usize, stop_after: Option<usize>) -> usize {
+    run_reporting(shard, path, threads, stop_after, &mut Vec::new())
+}
+
+/// [`run`], keeping every progress report's `(done, skipped)`.
+fn run_reporting(
+    shard: Shard,
+    path: &std::path::Path,
+    threads: usize,
+    stop_after: Option<usize>,
+    reports: &mut Vec<(usize, usize)>,
+) -> usize {
     let (units, runs) = spec();
     let (units, runs): (Vec<WorkUnit>, Vec<ValidRun>) = units
         .into_iter()
@@ -97,6 +108,7 @@ fn run(shard: Shard, path: &std::path::Path, threads: usize, stop_after: Option<
                 lockstep: Lockstep::default(),
                 stop: &stop,
                 on_progress: &mut |p| {
+                    reports.push((p.done, p.skipped));
                     if Some(p.done) == stop_after {
                         stop.store(true, std::sync::atomic::Ordering::Relaxed);
                     }
@@ -159,6 +171,14 @@ fn an_interrupted_sweep_resumes_to_the_same_result() {
     let mut bytes = std::fs::read(&part).unwrap();
     bytes.extend_from_slice(b"{\"key\":\"ah=1/noise=0/ran");
     std::fs::write(&part, bytes).unwrap();
-    run(Shard::ALL, &part, 1, None);
+    let mut reports = Vec::new();
+    run_reporting(Shard::ALL, &part, 1, None, &mut reports);
     assert_eq!(records(&part), records(&full));
+    // The stored units come in one report, before any unit runs (a progress bar's rate measured from
+    // its first report then counts only this run's units); every later report is one unit run.
+    assert_eq!(reports[0], (after_stop, after_stop), "{reports:?}");
+    for w in reports.windows(2) {
+        assert_eq!(w[1], (w[0].0 + 1, after_stop), "{reports:?}");
+    }
+    assert_eq!(reports.last().unwrap().0, records(&full).len());
 }

@@ -53,7 +53,8 @@ pub fn run_episodes<P: ChunkPolicy + Sync>(
     run_jobs(&jobs, policies, env_params, opts.lockstep, opts.on_episode)
 }
 
-/// Progress of a sweep, reported after every unit.
+/// Progress of a sweep, reported after every unit it runs (stored units in one report before the
+/// next group, so a rate measured from the first report counts only this run's work).
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
     /// Units done (including those found in the store).
@@ -70,7 +71,8 @@ pub struct SweepOptions<'a> {
     pub lockstep: Lockstep,
     /// Set to stop at the next group boundary (what is stored stays).
     pub stop: &'a AtomicBool,
-    /// Called after every unit, in unit order.
+    /// Called after every unit run, in unit order, and once for the stored units found before each
+    /// group.
     pub on_progress: &'a mut dyn FnMut(Progress),
 }
 
@@ -120,14 +122,17 @@ pub fn run_units<P: ChunkPolicy + Sync>(
         skipped: 0,
     };
     let target = GROUP_BATCHES * rayon::current_num_threads().max(1) * opts.lockstep.batch();
-    let mut i = 0;
+    let (mut i, mut reported) = (0, 0);
     while i < units.len() {
         if store.contains(&units[i].key()) {
             p.skipped += 1;
             p.done += 1;
-            (opts.on_progress)(p);
             i += 1;
             continue;
+        }
+        if p.done > reported {
+            (opts.on_progress)(p);
+            reported = p.done;
         }
         if opts.stop.load(Ordering::Relaxed) {
             break;
@@ -168,6 +173,10 @@ pub fn run_units<P: ChunkPolicy + Sync>(
             p.done += 1;
             (opts.on_progress)(p);
         }
+        reported = p.done;
+    }
+    if p.done > reported {
+        (opts.on_progress)(p);
     }
     Ok(p)
 }
