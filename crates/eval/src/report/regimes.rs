@@ -85,7 +85,7 @@ pub fn comparison_markdown(a: (&str, &RegimeTables), b: (&str, &RegimeTables)) -
     .unwrap();
     let mut header = "| AH | policy |".to_string();
     for n in &etas {
-        write!(header, " η = {n}: {la} | {lb} | paper |").unwrap();
+        write!(header, " η = {n}: {la} | {lb} | the paper |").unwrap();
     }
     writeln!(out, "{header}\n|---|---|{}", "---|".repeat(3 * etas.len())).unwrap();
     for line in &ta.protocol.table1 {
@@ -112,7 +112,7 @@ pub fn comparison_markdown(a: (&str, &RegimeTables), b: (&str, &RegimeTables)) -
     .unwrap();
     writeln!(
         out,
-        "| AH | η | TVD̄ {la} | {lb} | paper | spread {la} | {lb} | BID − vanilla {la} | {lb} |\n|---|---|---|---|---|---|---|---|---|"
+        "| AH | η | TVD̄ {la} | {lb} | the paper | spread {la} | {lb} | BID − vanilla {la} | {lb} |\n|---|---|---|---|---|---|---|---|---|"
     )
     .unwrap();
     let f = |x: Option<f64>, d: usize| x.map_or("—".to_string(), |v| format!("{v:.d$}"));
